@@ -1,0 +1,108 @@
+//! Small 3-vector helpers. Positions are `[f64; 3]`: plain arrays keep takes `Copy`, flat and cheap to hand to
+//! numpy; nalgebra is used where linear algebra is real (plane fits, rotations).
+
+pub type Vec3 = [f64; 3];
+
+#[inline]
+pub fn add(a: Vec3, b: Vec3) -> Vec3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+#[inline]
+pub fn sub(a: Vec3, b: Vec3) -> Vec3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline]
+pub fn scale(a: Vec3, s: f64) -> Vec3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+#[inline]
+pub fn dot(a: Vec3, b: Vec3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+#[inline]
+pub fn norm(a: Vec3) -> f64 {
+    dot(a, a).sqrt()
+}
+#[inline]
+pub fn dist(a: Vec3, b: Vec3) -> f64 {
+    norm(sub(a, b))
+}
+#[inline]
+pub fn dist2(a: Vec3, b: Vec3) -> f64 {
+    let d = sub(a, b);
+    dot(d, d)
+}
+/// Unit vector, or zero for a zero vector.
+#[inline]
+pub fn normalize(a: Vec3) -> Vec3 {
+    let n = norm(a);
+    if n > 0.0 {
+        scale(a, 1.0 / n)
+    } else {
+        [0.0; 3]
+    }
+}
+#[inline]
+pub fn is_present(a: Vec3) -> bool {
+    a.iter().all(|v| v.is_finite())
+}
+/// Angle between two vectors in radians, NaN when either is zero or missing.
+pub fn angle(a: Vec3, b: Vec3) -> f64 {
+    let (na, nb) = (norm(a), norm(b));
+    if !(na > 0.0 && nb > 0.0) {
+        return f64::NAN;
+    }
+    (dot(a, b) / (na * nb)).clamp(-1.0, 1.0).acos()
+}
+
+/// Median of the finite values (the slice is reordered).
+pub fn median(v: &mut [f64]) -> Option<f64> {
+    quantile(v, 0.5)
+}
+
+/// Linear-interpolated quantile q in [0, 1] of the finite values (the slice is reordered).
+pub fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
+    let mut n = 0;
+    for i in 0..v.len() {
+        if v[i].is_finite() {
+            v.swap(n, i);
+            n += 1;
+        }
+    }
+    let v = &mut v[..n];
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_unstable_by(f64::total_cmp);
+    let pos = q.clamp(0.0, 1.0) * (n - 1) as f64;
+    let lo = pos.floor() as usize;
+    let hi = pos.ceil() as usize;
+    Some(v[lo] + (v[hi] - v[lo]) * (pos - lo as f64))
+}
+
+/// Median absolute deviation scaled to a normal standard deviation (x 1.4826).
+pub fn mad_sigma(v: &[f64]) -> Option<f64> {
+    let mut w: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
+    let m = median(&mut w)?;
+    let mut dev: Vec<f64> = w.iter().map(|x| (x - m).abs()).collect();
+    median(&mut dev).map(|d| d * 1.4826)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    #[test]
+    fn quantiles() {
+        let mut v = vec![3.0, f64::NAN, 1.0, 2.0, 4.0];
+        assert_eq!(median(&mut v), Some(2.5));
+        let mut v = vec![0.0, 10.0];
+        assert_eq!(quantile(&mut v, 0.05), Some(0.5));
+        assert_eq!(median(&mut []), None);
+        assert!((angle([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]) - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert!(angle([0.0; 3], [1.0, 0.0, 0.0]).is_nan());
+    }
+}

@@ -1,0 +1,12 @@
+//! footplant: foot-plant detection for noisy Kinect and clean mocap skeletons.
+//!
+//! Pipeline: [`take`] (read any layout into canonical metres, +y up) -> [`sampling`] (irregular and repeated
+//! frames) -> [`denoise`] (the paper's adaptive bilateral filter) -> [`ground`] (floor plane) -> [`features`]
+//! (F1-F10 and extended) -> [`classify`] (threshold baselines now; the SVM and KNN in issue 3) ->
+//! [`segments`] (plants per foot).
+
+pub mod error;
+pub mod geom;
+pub mod take;
+
+pub use error::{Error, Result};

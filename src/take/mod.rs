@@ -1,0 +1,644 @@
+//! Takes: reading every supported layout into one canonical form.
+//!
+//! Canonical form: positions in metres in a right-handed frame with +y up (Kinect camera convention: x to the
+//! sensor's left, y up, z away from the sensor), NaN where a joint is missing, a tracking state per joint and
+//! frame, frame times in seconds, the file's joint names, and which joint plays which [`Role`].
+//!
+//! Readers (`csv`, `text`, `bvh`, `azure`) parse bytes into a [`RawTake`] in the file's own units and axes;
+//! [`RawTake::finish`] then detects units and the up axis from the skeleton (overridable), marks missing data,
+//! validates, and maps roles. Keeping the file's transform lets writers go back to the file's own space.
+
+pub mod azure;
+pub mod bvh;
+pub mod csv;
+pub mod joints;
+pub mod text;
+
+use crate::error::{Error, Location, Result};
+use crate::geom::{self, Vec3};
+pub use joints::{Role, RoleMap, Skeleton};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Per joint and frame. The numbers are Kinect v2's TrackingState codes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[repr(u8)]
+pub enum Tracking {
+    Missing = 0,
+    Inferred = 1,
+    Tracked = 2,
+}
+
+/// The file layouts we read.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Format {
+    /// CSV with named joint columns (Kinder-Gator, UCalgary, our own outputs, most exporters).
+    Csv,
+    /// Whitespace text: frame id then 20 Kinect v1 joints x (x y z) (UTKinect-Action3D).
+    UtKinect,
+    /// Whitespace text: frame, time in ms, 25 Kinect v2 joints x (state x y z qx qy qz qw).
+    KinectV2Stream,
+    /// Biovision hierarchy with forward kinematics.
+    Bvh,
+    /// Azure Kinect Body Tracking SDK offline-processor JSON.
+    AzureJson,
+}
+
+impl Format {
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Csv => "csv",
+            Format::UtKinect => "utkinect",
+            Format::KinectV2Stream => "kinect-v2-stream",
+            Format::Bvh => "bvh",
+            Format::AzureJson => "azure-json",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<Format> {
+        [Format::Csv, Format::UtKinect, Format::KinectV2Stream, Format::Bvh, Format::AzureJson]
+            .into_iter()
+            .find(|f| f.name() == s)
+    }
+}
+
+/// Length units a file may be written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Units {
+    M,
+    Cm,
+    Mm,
+    Inch,
+    /// CMU's BVH unit: 1/0.45 inch (x 0.05644 = metres).
+    Cmu,
+}
+
+impl Units {
+    pub fn metres(self) -> f64 {
+        match self {
+            Units::M => 1.0,
+            Units::Cm => 0.01,
+            Units::Mm => 0.001,
+            Units::Inch => 0.0254,
+            Units::Cmu => 0.0254 / 0.45,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            Units::M => "m",
+            Units::Cm => "cm",
+            Units::Mm => "mm",
+            Units::Inch => "in",
+            Units::Cmu => "cmu",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<Units> {
+        [Units::M, Units::Cm, Units::Mm, Units::Inch, Units::Cmu].into_iter().find(|u| u.name() == s)
+    }
+}
+
+/// The file's up axis, signed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Axis {
+    #[serde(rename = "+x")]
+    PosX,
+    #[serde(rename = "-x")]
+    NegX,
+    #[serde(rename = "+y")]
+    PosY,
+    #[serde(rename = "-y")]
+    NegY,
+    #[serde(rename = "+z")]
+    PosZ,
+    #[serde(rename = "-z")]
+    NegZ,
+}
+
+impl Axis {
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::PosX => "+x",
+            Axis::NegX => "-x",
+            Axis::PosY => "+y",
+            Axis::NegY => "-y",
+            Axis::PosZ => "+z",
+            Axis::NegZ => "-z",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<Axis> {
+        match s {
+            "x" | "+x" => Some(Axis::PosX),
+            "-x" => Some(Axis::NegX),
+            "y" | "+y" => Some(Axis::PosY),
+            "-y" => Some(Axis::NegY),
+            "z" | "+z" => Some(Axis::PosZ),
+            "-z" => Some(Axis::NegZ),
+            _ => None,
+        }
+    }
+    /// A proper rotation (signed permutation, det +1) taking this axis to +y.
+    pub fn to_y_up(self) -> [[f64; 3]; 3] {
+        match self {
+            Axis::PosY => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            // Azure camera space (y down, z forward): turn half a turn about z, which also makes x point to
+            // the sensor's left as in Kinect v1/v2.
+            Axis::NegY => [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]],
+            Axis::PosZ => [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]],
+            Axis::NegZ => [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]],
+            Axis::PosX => [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+            Axis::NegX => [[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+        }
+    }
+}
+
+/// A plane n.p + d = 0 with |n| = 1 and n pointing up; the signed height of p is n.p + d.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plane {
+    pub normal: Vec3,
+    pub d: f64,
+}
+
+impl Plane {
+    pub fn height(&self, p: Vec3) -> f64 {
+        geom::dot(self.normal, p) + self.d
+    }
+}
+
+/// How a take's clock was obtained.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeSource {
+    /// Times read from the file (timestamps, BVH frame time).
+    File,
+    /// Frame ids from the file divided by a frame rate (UTKinect).
+    FrameIds { fps: f64 },
+    /// Row index divided by a frame rate (no clock in the file, or `--fps` given).
+    Fps { fps: f64 },
+}
+
+/// What a reader produces: the file's own units and axes, nothing validated beyond syntax.
+#[derive(Clone, Debug)]
+pub struct RawTake {
+    pub format: Format,
+    pub joint_names: Vec<String>,
+    /// Frame times in seconds when the file has a clock.
+    pub times: Option<Vec<f64>>,
+    /// Frame ids (UTKinect) to be divided by a frame rate.
+    pub frame_ids: Option<Vec<f64>>,
+    /// Frame-major, `n_frames * n_joints`, file units and axes. NaN for absent values.
+    pub positions: Vec<Vec3>,
+    /// Tracking state from the file where it has one (else all `Tracked`; (0,0,0) and NaN become Missing later).
+    pub tracking: Vec<Tracking>,
+    /// 1-based source line of each frame (for error messages); 0 when the format has no lines.
+    pub lines: Vec<usize>,
+    /// A floor plane from the file (file units and axes), e.g. Kinect's FloorClipPlane.
+    pub floor: Option<Plane>,
+    /// Units the format prescribes (Azure: mm). Detection still runs; this breaks ties.
+    pub units_hint: Option<Units>,
+    /// Units the detector may choose among.
+    pub units_allowed: Vec<Units>,
+    pub metadata: BTreeMap<String, String>,
+    /// Extra frame rate information (BVH frame time) for TimeSource reporting.
+    pub native_fps: Option<f64>,
+}
+
+impl RawTake {
+    pub fn new(format: Format, joint_names: Vec<String>) -> Self {
+        RawTake {
+            format,
+            joint_names,
+            times: None,
+            frame_ids: None,
+            positions: Vec::new(),
+            tracking: Vec::new(),
+            lines: Vec::new(),
+            floor: None,
+            units_hint: None,
+            units_allowed: vec![Units::M, Units::Cm, Units::Mm],
+            metadata: BTreeMap::new(),
+            native_fps: None,
+        }
+    }
+    pub fn n_joints(&self) -> usize {
+        self.joint_names.len()
+    }
+    pub fn n_frames(&self) -> usize {
+        self.positions.len().checked_div(self.n_joints()).unwrap_or(0)
+    }
+}
+
+/// Options that change how a file is read.
+#[derive(Clone, Debug, Default)]
+pub struct ReadOptions {
+    pub format: Option<Format>,
+    pub units: Option<Units>,
+    pub up: Option<Axis>,
+    /// Frame rate for files without a clock (default 30) or to override the file's clock.
+    pub fps: Option<f64>,
+    pub preset: Option<Skeleton>,
+    pub joint_map: Option<BTreeMap<String, String>>,
+}
+
+/// A canonical take. See the module docs for the conventions.
+#[derive(Clone, Debug)]
+pub struct Take {
+    pub path: Option<PathBuf>,
+    pub format: Format,
+    pub skeleton: Skeleton,
+    pub joint_names: Vec<String>,
+    pub roles: RoleMap,
+    /// Seconds, non-decreasing (equal times are allowed: UTKinect repeats frame ids).
+    pub times: Vec<f64>,
+    pub time_source: TimeSource,
+    /// Frame-major `n_frames * n_joints`, metres, +y up. NaN where missing.
+    pub positions: Vec<Vec3>,
+    pub tracking: Vec<Tracking>,
+    /// 1-based source line per frame, 0 when not applicable.
+    pub lines: Vec<usize>,
+    pub units: Units,
+    pub up: Axis,
+    /// Floor plane from the file, canonical space.
+    pub floor: Option<Plane>,
+    pub metadata: BTreeMap<String, String>,
+}
+
+/// Default frame rate for files without a clock (Kinect v1 and v2 both stream at 30 Hz).
+pub const DEFAULT_FPS: f64 = 30.0;
+/// A coordinate beyond this (metres, after unit conversion) is a corrupt value, not a body.
+pub const MAX_ABS_COORD_M: f64 = 1000.0;
+
+impl Take {
+    pub fn n_frames(&self) -> usize {
+        self.times.len()
+    }
+    pub fn n_joints(&self) -> usize {
+        self.joint_names.len()
+    }
+    pub fn pos(&self, frame: usize, joint: usize) -> Vec3 {
+        self.positions[frame * self.n_joints() + joint]
+    }
+    pub fn state(&self, frame: usize, joint: usize) -> Tracking {
+        self.tracking[frame * self.n_joints() + joint]
+    }
+    /// The joint playing `role`; every role in [`Role::REQUIRED`] and the pelvis exist after `finish`.
+    pub fn joint(&self, role: Role) -> Option<usize> {
+        self.roles.get(role)
+    }
+    pub fn name(&self) -> String {
+        self.path
+            .as_ref()
+            .and_then(|p| p.file_name())
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| "<take>".into())
+    }
+    /// Canonical -> file space (units and axes), for writers that give back the file's own layout.
+    pub fn to_file_space(&self, p: Vec3) -> Vec3 {
+        let r = self.up.to_y_up();
+        // r is orthogonal: the inverse is its transpose.
+        let s = 1.0 / self.units.metres();
+        [
+            (r[0][0] * p[0] + r[1][0] * p[1] + r[2][0] * p[2]) * s,
+            (r[0][1] * p[0] + r[1][1] * p[1] + r[2][1] * p[2]) * s,
+            (r[0][2] * p[0] + r[1][2] * p[1] + r[2][2] * p[2]) * s,
+        ]
+    }
+    /// Median frame step over distinct times, in seconds.
+    pub fn median_dt(&self) -> f64 {
+        let mut d: Vec<f64> = self.times.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+        geom::median(&mut d).unwrap_or(1.0 / DEFAULT_FPS)
+    }
+}
+
+fn apply(r: &[[f64; 3]; 3], s: f64, p: Vec3) -> Vec3 {
+    [
+        (r[0][0] * p[0] + r[0][1] * p[1] + r[0][2] * p[2]) * s,
+        (r[1][0] * p[0] + r[1][1] * p[1] + r[1][2] * p[2]) * s,
+        (r[2][0] * p[0] + r[2][1] * p[1] + r[2][2] * p[2]) * s,
+    ]
+}
+
+/// The file's typical leg length (hip to knee to ankle, median over frames) in file units, or pelvis to ankle.
+fn leg_length(raw: &RawTake, roles: &RoleMap) -> Option<f64> {
+    let nj = raw.n_joints();
+    let mut lens = Vec::new();
+    for f in 0..raw.n_frames() {
+        let p = |r: Role| roles.get(r).map(|j| raw.positions[f * nj + j]).filter(|v| geom::is_present(*v));
+        for (h, k, a) in [
+            (Role::LeftHip, Role::LeftKnee, Role::LeftAnkle),
+            (Role::RightHip, Role::RightKnee, Role::RightAnkle),
+        ] {
+            if let (Some(h), Some(k), Some(a)) = (p(h), p(k), p(a)) {
+                lens.push(geom::dist(h, k) + geom::dist(k, a));
+            }
+        }
+    }
+    geom::median(&mut lens).filter(|l| *l > 0.0)
+}
+
+/// The file's up axis: the dominant component of (pelvis - ankles) summed over frames. People stand with their
+/// pelvis above their ankles in every pose we care about, whatever the sensor tilt (a few degrees to tens).
+fn detect_up(raw: &RawTake, roles: &RoleMap) -> Option<Axis> {
+    let nj = raw.n_joints();
+    let top = roles.get(Role::Pelvis).or(roles.get(Role::LeftHip))?;
+    let (la, ra) = (roles.get(Role::LeftAnkle)?, roles.get(Role::RightAnkle)?);
+    let mut acc = [0.0; 3];
+    for f in 0..raw.n_frames() {
+        let t = raw.positions[f * nj + top];
+        for a in [la, ra] {
+            let b = raw.positions[f * nj + a];
+            if geom::is_present(t) && geom::is_present(b) {
+                let d = geom::sub(t, b);
+                for k in 0..3 {
+                    acc[k] += d[k];
+                }
+            }
+        }
+    }
+    let k = (0..3).max_by(|a, b| acc[*a].abs().total_cmp(&acc[*b].abs()))?;
+    if acc[k] == 0.0 {
+        return None;
+    }
+    Some(match (k, acc[k] > 0.0) {
+        (0, true) => Axis::PosX,
+        (0, false) => Axis::NegX,
+        (1, true) => Axis::PosY,
+        (1, false) => Axis::NegY,
+        (2, true) => Axis::PosZ,
+        _ => Axis::NegZ,
+    })
+}
+
+/// Pick the unit that makes the leg closest to 0.8 m in log scale (adults' hip-to-ankle is 0.75-0.95 m,
+/// children's 0.45-0.65 m; the candidate units are at least x2.2 apart, so the nearest is unambiguous for
+/// anything between a toddler and a basketball player).
+fn detect_units(leg: f64, allowed: &[Units], hint: Option<Units>) -> Units {
+    let score = |u: Units| (leg * u.metres() / 0.8).ln().abs();
+    let best = allowed.iter().copied().min_by(|a, b| score(*a).total_cmp(&score(*b))).unwrap_or(Units::M);
+    match hint {
+        // A format's own unit wins unless it gives an impossible body (legs under 20 cm or over 2 m).
+        Some(h) if (0.2..2.0).contains(&(leg * h.metres())) => h,
+        _ => best,
+    }
+}
+
+impl RawTake {
+    /// Validate, convert to canonical space, and map roles.
+    pub fn finish(self, path: Option<&Path>, opts: &ReadOptions) -> Result<Take> {
+        let at = |frame: Option<usize>, line: usize| Location {
+            path: path.map(Path::to_path_buf),
+            line: (line > 0).then_some(line),
+            frame,
+            column: None,
+        };
+        let nj = self.n_joints();
+        let nf = self.n_frames();
+        if nj == 0 {
+            return Err(Error::content(at(None, 0), "no joints found"));
+        }
+        if nf == 0 {
+            return Err(Error::content(at(None, 0), "no frames found"));
+        }
+        if nf < 2 {
+            return Err(Error::content(
+                at(Some(0), self.lines.first().copied().unwrap_or(0)),
+                "the take has 1 frame; at least 2 are needed to measure motion",
+            ));
+        }
+        let (skeleton, mut roles) = joints::resolve_roles(&self.joint_names, opts.preset);
+        if let Some(m) = &opts.joint_map {
+            joints::apply_user_map(&self.joint_names, &mut roles, m)
+                .map_err(|e| Error::content(at(None, 0), e))?;
+        }
+        let missing: Vec<&str> =
+            Role::REQUIRED.iter().filter(|r| roles.get(**r).is_none()).map(|r| r.name()).collect();
+        if !missing.is_empty() {
+            let shown: Vec<&str> = self.joint_names.iter().take(12).map(String::as_str).collect();
+            return Err(Error::content(
+                at(None, 0),
+                format!(
+                    "no joint found for {} among the take's joints ({}{}); name them with --joint-map",
+                    missing.join(", "),
+                    shown.join(", "),
+                    if nj > 12 { ", ..." } else { "" }
+                ),
+            ));
+        }
+
+        // Missing data: NaN, exactly (0,0,0) (Kinect writes zeros for untracked joints) or state 0.
+        let mut positions = self.positions;
+        let mut tracking = self.tracking;
+        if tracking.len() != positions.len() {
+            tracking = vec![Tracking::Tracked; positions.len()];
+        }
+        for (p, t) in positions.iter_mut().zip(tracking.iter_mut()) {
+            let zero = p[0] == 0.0 && p[1] == 0.0 && p[2] == 0.0;
+            if p.iter().any(|v| v.is_nan()) || zero || *t == Tracking::Missing {
+                *p = [f64::NAN; 3];
+                *t = Tracking::Missing;
+            }
+        }
+        // Infinity is corrupt, not missing.
+        for (i, p) in positions.iter().enumerate() {
+            if p.iter().any(|v| v.is_infinite()) {
+                let f = i / nj;
+                return Err(Error::BadValue {
+                    at: at(Some(f), self.lines.get(f).copied().unwrap_or(0)).with_column(self.joint_names[i % nj].clone()),
+                    message: "infinite coordinate".into(),
+                });
+            }
+        }
+        let foot_tracked = [Role::LeftToe, Role::RightToe, Role::LeftAnkle, Role::RightAnkle].iter().any(|r| {
+            let j = roles.get(*r).unwrap_or(0);
+            (0..nf).any(|f| tracking[f * nj + j] != Tracking::Missing)
+        });
+        if !foot_tracked {
+            return Err(Error::content(at(None, 0), "no frame has a tracked foot or ankle joint (all missing, zero or NaN)"));
+        }
+        let raw_view = RawTake { positions, tracking, ..self };
+        let up = opts.up.or_else(|| detect_up(&raw_view, &roles)).unwrap_or(Axis::PosY);
+        let units = match opts.units {
+            Some(u) => u,
+            None => match leg_length(&raw_view, &roles) {
+                Some(l) => detect_units(l, &raw_view.units_allowed, raw_view.units_hint),
+                None => raw_view.units_hint.unwrap_or(Units::M),
+            },
+        };
+        let RawTake { format, joint_names, times, frame_ids, positions, tracking, lines, floor, metadata, native_fps, .. } =
+            raw_view;
+        let r = up.to_y_up();
+        let s = units.metres();
+        let mut positions = positions;
+        for (i, p) in positions.iter_mut().enumerate() {
+            if geom::is_present(*p) {
+                *p = apply(&r, s, *p);
+                if p.iter().any(|v| v.abs() > MAX_ABS_COORD_M) {
+                    let f = i / nj;
+                    return Err(Error::BadValue {
+                        at: at(Some(f), lines.get(f).copied().unwrap_or(0)).with_column(joint_names[i % nj].clone()),
+                        message: format!(
+                            "coordinate {:.3e} m is implausible for a body (limit {MAX_ABS_COORD_M} m); wrong --units?",
+                            p.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+                        ),
+                    });
+                }
+            }
+        }
+        // Clock.
+        let (times, time_source) = match (opts.fps, times, frame_ids) {
+            (Some(fps), _, Some(ids)) => (ids.iter().map(|i| i / fps).collect::<Vec<_>>(), TimeSource::FrameIds { fps }),
+            (Some(fps), _, None) => ((0..nf).map(|i| i as f64 / fps).collect(), TimeSource::Fps { fps }),
+            (None, Some(t), _) => (t, TimeSource::File),
+            (None, None, Some(ids)) => {
+                (ids.iter().map(|i| i / DEFAULT_FPS).collect(), TimeSource::FrameIds { fps: DEFAULT_FPS })
+            }
+            (None, None, None) => {
+                let fps = native_fps.unwrap_or(DEFAULT_FPS);
+                ((0..nf).map(|i| i as f64 / fps).collect(), TimeSource::Fps { fps })
+            }
+        };
+        if let Some(fps) = opts.fps {
+            if !(fps.is_finite() && fps > 0.0) {
+                return Err(Error::InvalidArgument(format!("--fps must be a positive number, got {fps}")));
+            }
+        }
+        let t0 = times[0];
+        let mut times: Vec<f64> = times.iter().map(|t| t - t0).collect();
+        for f in 0..nf {
+            if !times[f].is_finite() {
+                return Err(Error::BadValue { at: at(Some(f), lines.get(f).copied().unwrap_or(0)), message: "time is not a finite number".into() });
+            }
+            if f > 0 && times[f] < times[f - 1] {
+                return Err(Error::BadValue {
+                    at: at(Some(f), lines.get(f).copied().unwrap_or(0)),
+                    message: format!(
+                        "time goes backwards ({:.4} s after {:.4} s); frames must be in time order",
+                        times[f], times[f - 1]
+                    ),
+                });
+            }
+        }
+        if times[nf - 1] <= 0.0 {
+            return Err(Error::BadValue {
+                at: at(None, 0),
+                message: "every frame has the same time; give the frame rate with --fps".into(),
+            });
+        }
+        // Cosmetic: exact zeros instead of -0.0 after subtracting t0.
+        for t in times.iter_mut() {
+            if *t == 0.0 {
+                *t = 0.0;
+            }
+        }
+        let floor = floor.map(|pl| {
+            // A point on the plane, moved into canonical space with the normal.
+            let p0 = geom::scale(pl.normal, -pl.d);
+            let n = geom::normalize(apply(&r, 1.0, pl.normal));
+            let p0c = apply(&r, s, p0);
+            Plane { normal: n, d: -geom::dot(n, p0c) }
+        });
+        // Derive a pelvis from the hips when the skeleton has none (gait lab marker sets).
+        let mut joint_names = joint_names;
+        let mut positions = positions;
+        let mut tracking = tracking;
+        if roles.get(Role::Pelvis).is_none() {
+            let (lh, rh) = (roles.get(Role::LeftHip).unwrap_or(0), roles.get(Role::RightHip).unwrap_or(0));
+            let mut np = Vec::with_capacity(nf * (nj + 1));
+            let mut nt = Vec::with_capacity(nf * (nj + 1));
+            for f in 0..nf {
+                np.extend_from_slice(&positions[f * nj..(f + 1) * nj]);
+                nt.extend_from_slice(&tracking[f * nj..(f + 1) * nj]);
+                let (a, b) = (positions[f * nj + lh], positions[f * nj + rh]);
+                np.push(geom::scale(geom::add(a, b), 0.5));
+                nt.push(if tracking[f * nj + lh] == Tracking::Missing || tracking[f * nj + rh] == Tracking::Missing {
+                    Tracking::Missing
+                } else {
+                    Tracking::Inferred
+                });
+            }
+            positions = np;
+            tracking = nt;
+            joint_names.push("Pelvis(derived)".into());
+            roles.set(Role::Pelvis, nj);
+        }
+        Ok(Take {
+            path: path.map(Path::to_path_buf),
+            format,
+            skeleton,
+            joint_names,
+            roles,
+            times,
+            time_source,
+            positions,
+            tracking,
+            lines,
+            units,
+            up,
+            floor,
+            metadata,
+        })
+    }
+}
+
+/// Guess the format from the extension, then from the first bytes.
+pub fn sniff_format(path: &Path, bytes: &[u8]) -> Result<Format> {
+    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    match ext.as_str() {
+        "bvh" => return Ok(Format::Bvh),
+        "json" => return Ok(Format::AzureJson),
+        "csv" => return Ok(Format::Csv),
+        "txt" | "dat" | "skel" => return text::sniff(bytes).ok_or_else(|| Error::UnknownFormat {
+            path: path.to_path_buf(),
+            hint: "a .txt take must be UTKinect (frame id + 20 x 3 numbers) or the Kinect v2 body stream (frame, time, 25 x 8 numbers)".into(),
+        }),
+        _ => {}
+    }
+    let head = String::from_utf8_lossy(&bytes[..bytes.len().min(4096)]);
+    let t = head.trim_start();
+    if t.starts_with("HIERARCHY") {
+        return Ok(Format::Bvh);
+    }
+    if t.starts_with('{') {
+        return Ok(Format::AzureJson);
+    }
+    if let Some(f) = text::sniff(bytes) {
+        return Ok(f);
+    }
+    if t.lines().next().is_some_and(|l| l.contains(',') && l.chars().any(|c| c.is_ascii_alphabetic())) {
+        return Ok(Format::Csv);
+    }
+    Err(Error::UnknownFormat {
+        path: path.to_path_buf(),
+        hint: format!(
+            "extension '.{ext}' and content match no reader; use --format csv|utkinect|kinect-v2-stream|bvh|azure-json"
+        ),
+    })
+}
+
+/// Parse bytes of a known format.
+pub fn parse(bytes: &[u8], format: Format) -> Result<RawTake> {
+    match format {
+        Format::Csv => csv::parse(bytes),
+        Format::UtKinect | Format::KinectV2Stream => text::parse(bytes, format),
+        Format::Bvh => bvh::parse(bytes),
+        Format::AzureJson => azure::parse(bytes),
+    }
+}
+
+/// Read a take from bytes (the file name is only used for messages and format sniffing).
+pub fn read_bytes(bytes: &[u8], path: &Path, opts: &ReadOptions) -> Result<Take> {
+    let format = match opts.format {
+        Some(f) => f,
+        None => sniff_format(path, bytes)?,
+    };
+    let raw = parse(bytes, format).map_err(|e| e.in_file(path))?;
+    raw.finish(Some(path), opts).map_err(|e| e.in_file(path))
+}
+
+/// Read a take from a file.
+pub fn read(path: &Path, opts: &ReadOptions) -> Result<Take> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    read_bytes(&bytes, path, opts)
+}
