@@ -10,3 +10,5 @@ pub mod geom;
 pub mod take;
 
 pub use error::{Error, Result};
+pub mod denoise;
+pub mod sampling;
