@@ -12,3 +12,7 @@ pub mod take;
 pub use error::{Error, Result};
 pub mod denoise;
 pub mod sampling;
+pub mod ground;
+pub mod features;
+pub mod classify;
+pub mod segments;

@@ -1,0 +1,283 @@
+//! Per-foot, per-sample features.
+//!
+//! `paper` is F1-F10 exactly as Luo & Liu define them (METHOD.md section 2): toe and ankle heights above the
+//! ground plane, knee angle (thigh vs shank), thigh vs the pelvis-plane normal (HipCenter, HipLeft, HipRight;
+//! normal = (HipL - HipC) x (HipR - HipC)), shank vs foot, raw toe x/y/z, toe and ankle speeds. Angles are in
+//! degrees; speeds use the real time step to the previous sample (`sampling`), the first sample the next one.
+//!
+//! `extended` adds features meant not to depend on where the actor stood, how tall they are, or the sensor tilt
+//! (issue 3 measures each):
+//! * `toe_height_rel`, `ankle_height_rel`: heights minus that joint's own floor level (5th percentile over
+//!   the take), so a plane through the physical floor and one through the toe joints give the same value.
+//! * `toe_fwd`, `toe_lat`, `toe_up`: the toe relative to the pelvis in a body frame (up = plane normal, lateral
+//!   = hip-to-hip axis on the floor, forward = up x lateral), in leg lengths, replacing camera x/y/z.
+//! * `toe_vspeed`, `toe_hspeed`, `ankle_vspeed`, `ankle_hspeed`: speed split along / across the floor normal,
+//!   in leg lengths per second.
+//! * `toe_height_min3`: the lowest `toe_height_rel` within 3 samples either side (temporal context).
+//! * `toe_speed_med5`: the median toe speed over 5 samples (robust to single-frame jitter spikes).
+//! * `other_toe_height_rel`: the other foot's `toe_height_rel` (one foot up usually means the other is down).
+//!
+//! When the pelvis joint coincides with the mid-hip point (a derived pelvis), the pelvis-plane normal is
+//! undefined; F4 then uses the forward direction (hip axis x floor normal) instead, which is the same plane's
+//! normal for a real pelvis joint sitting above the hips.
+
+use crate::geom::{self, Vec3};
+use crate::take::{Plane, Role, RoleMap};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FeatureSet {
+    Paper,
+    #[default]
+    Extended,
+}
+
+/// Bumped whenever a feature's definition changes: a model trained on other definitions is refused.
+pub const FEATURE_VERSION: u32 = 1;
+
+pub const PAPER_NAMES: [&str; 10] = [
+    "f1_toe_height",
+    "f2_ankle_height",
+    "f3_knee_angle",
+    "f4_thigh_pelvis_angle",
+    "f5_ankle_angle",
+    "f6_toe_x",
+    "f7_toe_y",
+    "f8_toe_z",
+    "f9_toe_speed",
+    "f10_ankle_speed",
+];
+
+pub const EXTENDED_NAMES: [&str; 12] = [
+    "toe_height_rel",
+    "ankle_height_rel",
+    "toe_fwd",
+    "toe_lat",
+    "toe_up",
+    "toe_vspeed",
+    "toe_hspeed",
+    "ankle_vspeed",
+    "ankle_hspeed",
+    "toe_height_min3",
+    "toe_speed_med5",
+    "other_toe_height_rel",
+];
+
+impl FeatureSet {
+    pub fn name(self) -> &'static str {
+        match self {
+            FeatureSet::Paper => "paper",
+            FeatureSet::Extended => "extended",
+        }
+    }
+    pub fn from_name(s: &str) -> Option<FeatureSet> {
+        [FeatureSet::Paper, FeatureSet::Extended].into_iter().find(|f| f.name() == s)
+    }
+    pub fn names(self) -> Vec<&'static str> {
+        match self {
+            FeatureSet::Paper => PAPER_NAMES.to_vec(),
+            FeatureSet::Extended => PAPER_NAMES.iter().chain(EXTENDED_NAMES.iter()).copied().collect(),
+        }
+    }
+    pub fn len(self) -> usize {
+        self.names().len()
+    }
+}
+
+/// Features of one take: per foot a row-major `n x k` matrix.
+#[derive(Clone, Debug)]
+pub struct Features {
+    pub set: FeatureSet,
+    pub n: usize,
+    pub k: usize,
+    /// [left, right]
+    pub feet: [Vec<f64>; 2],
+}
+
+impl Features {
+    pub fn row(&self, foot: usize, i: usize) -> &[f64] {
+        &self.feet[foot][i * self.k..(i + 1) * self.k]
+    }
+    pub fn column(&self, foot: usize, name: &str) -> Option<Vec<f64>> {
+        let c = self.set.names().iter().position(|n| *n == name)?;
+        Some((0..self.n).map(|i| self.feet[foot][i * self.k + c]).collect())
+    }
+}
+
+struct Foot {
+    hip: usize,
+    knee: usize,
+    ankle: usize,
+    toe: usize,
+}
+
+fn speeds(times: &[f64], p: &[Vec3]) -> Vec<Vec3> {
+    let n = p.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = if i == 0 { (0, 1.min(n - 1)) } else { (i - 1, i) };
+            let dt = times[b] - times[a];
+            if dt > 0.0 {
+                geom::scale(geom::sub(p[b], p[a]), 1.0 / dt)
+            } else {
+                [0.0; 3]
+            }
+        })
+        .collect()
+}
+
+/// Compute features. `positions` are sample-major with missing values already filled (see
+/// `sampling::fill_missing`); `times` strictly increasing.
+pub fn compute(set: FeatureSet, times: &[f64], positions: &[Vec3], n_joints: usize, roles: &RoleMap, plane: &Plane) -> Features {
+    let n = times.len();
+    let get = |r: Role| roles.get(r).unwrap_or(0);
+    let feet = [
+        Foot { hip: get(Role::LeftHip), knee: get(Role::LeftKnee), ankle: get(Role::LeftAnkle), toe: get(Role::LeftToe) },
+        Foot { hip: get(Role::RightHip), knee: get(Role::RightKnee), ankle: get(Role::RightAnkle), toe: get(Role::RightToe) },
+    ];
+    let pelvis = get(Role::Pelvis);
+    let p = |i: usize, j: usize| positions[i * n_joints + j];
+    let up = plane.normal;
+    let traj = |j: usize| -> Vec<Vec3> { (0..n).map(|i| p(i, j)).collect() };
+
+    // Leg length (median over samples and both legs) for scale-free features.
+    let mut legs: Vec<f64> = Vec::with_capacity(2 * n);
+    for f in &feet {
+        for i in 0..n {
+            legs.push(geom::dist(p(i, f.hip), p(i, f.knee)) + geom::dist(p(i, f.knee), p(i, f.ankle)));
+        }
+    }
+    let leg = geom::median(&mut legs).filter(|l| *l > 1e-3).unwrap_or(0.8);
+
+    let toe_h: Vec<Vec<f64>> = feet.iter().map(|f| (0..n).map(|i| plane.height(p(i, f.toe))).collect()).collect();
+    let ank_h: Vec<Vec<f64>> = feet.iter().map(|f| (0..n).map(|i| plane.height(p(i, f.ankle))).collect()).collect();
+    let level = |v: &Vec<f64>| {
+        let mut w = v.clone();
+        geom::quantile(&mut w, 0.05).unwrap_or(0.0)
+    };
+    let toe_rel: Vec<Vec<f64>> = toe_h.iter().map(|v| {
+        let l = level(v);
+        v.iter().map(|h| h - l).collect()
+    }).collect();
+    let ank_rel: Vec<Vec<f64>> = ank_h.iter().map(|v| {
+        let l = level(v);
+        v.iter().map(|h| h - l).collect()
+    }).collect();
+
+    let k = set.len();
+    let mut out = [vec![0.0; n * k], vec![0.0; n * k]];
+    for (fi, f) in feet.iter().enumerate() {
+        let toe_v = speeds(times, &traj(f.toe));
+        let ank_v = speeds(times, &traj(f.ankle));
+        let toe_speed: Vec<f64> = toe_v.iter().map(|v| geom::norm(*v)).collect();
+        for i in 0..n {
+            let (hip, knee, ankle, toe) = (p(i, f.hip), p(i, f.knee), p(i, f.ankle), p(i, f.toe));
+            let thigh = geom::sub(knee, hip);
+            let shank = geom::sub(ankle, knee);
+            let foot = geom::sub(toe, ankle);
+            let hc = p(i, pelvis);
+            let (hl, hr) = (p(i, feet[0].hip), p(i, feet[1].hip));
+            let mut pn = geom::cross(geom::sub(hl, hc), geom::sub(hr, hc));
+            let hip_axis = geom::sub(hr, hl);
+            if geom::norm(pn) < 1e-6 * geom::dot(hip_axis, hip_axis).max(1e-12) {
+                pn = geom::cross(hip_axis, up);
+            }
+            let row = &mut out[fi][i * k..(i + 1) * k];
+            row[0] = toe_h[fi][i];
+            row[1] = ank_h[fi][i];
+            row[2] = geom::angle(thigh, shank).to_degrees();
+            row[3] = geom::angle(thigh, pn).to_degrees();
+            row[4] = geom::angle(shank, foot).to_degrees();
+            row[5] = toe[0];
+            row[6] = toe[1];
+            row[7] = toe[2];
+            row[8] = toe_speed[i];
+            row[9] = geom::norm(ank_v[i]);
+            if set == FeatureSet::Extended {
+                // Body frame: lateral along the hip axis projected on the floor.
+                let lat = geom::normalize(geom::sub(hip_axis, geom::scale(up, geom::dot(hip_axis, up))));
+                let fwd = geom::cross(up, lat);
+                let rel = geom::sub(toe, hc);
+                let split = |v: Vec3| {
+                    let vv = geom::dot(v, up);
+                    (vv / leg, geom::norm(geom::sub(v, geom::scale(up, vv))) / leg)
+                };
+                let (tv, th) = split(toe_v[i]);
+                let (av, ah) = split(ank_v[i]);
+                let lo = i.saturating_sub(3);
+                let hi = (i + 3).min(n - 1);
+                let min3 = toe_rel[fi][lo..=hi].iter().copied().fold(f64::INFINITY, f64::min);
+                let mut win: Vec<f64> = toe_speed[i.saturating_sub(2)..=(i + 2).min(n - 1)].to_vec();
+                let med5 = geom::median(&mut win).unwrap_or(toe_speed[i]);
+                let e = &mut row[10..];
+                e[0] = toe_rel[fi][i];
+                e[1] = ank_rel[fi][i];
+                e[2] = geom::dot(rel, fwd) / leg;
+                e[3] = geom::dot(rel, lat) / leg;
+                e[4] = geom::dot(rel, up) / leg;
+                e[5] = tv;
+                e[6] = th;
+                e[7] = av;
+                e[8] = ah;
+                e[9] = min3;
+                e[10] = med5;
+                e[11] = toe_rel[1 - fi][i];
+            }
+            for v in row.iter_mut() {
+                // A degenerate bone (two joints at one point) gives NaN angles; 0 keeps the classifier defined.
+                if !v.is_finite() {
+                    *v = 0.0;
+                }
+            }
+        }
+    }
+    Features { set, n, k, feet: out }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_features_on_a_known_pose() {
+        // Joints: 0 pelvis, 1 hipL, 2 kneeL, 3 ankleL, 4 toeL, 5 hipR, 6 kneeR, 7 ankleR, 8 toeR.
+        let pose = |dz: f64| -> Vec<Vec3> {
+            vec![
+                [0.0, 1.0, dz],
+                [-0.1, 0.9, dz],
+                [-0.1, 0.5, dz],
+                [-0.1, 0.1, dz],
+                [-0.1, 0.02, dz + 0.15],
+                [0.1, 0.9, dz],
+                [0.1, 0.5, dz + 0.2],
+                [0.1, 0.1, dz],
+                [0.1, 0.02, dz + 0.15],
+            ]
+        };
+        let mut pos = pose(0.0);
+        pos.extend(pose(0.1));
+        let mut rm = RoleMap::default();
+        for (r, j) in [
+            (Role::Pelvis, 0), (Role::LeftHip, 1), (Role::LeftKnee, 2), (Role::LeftAnkle, 3), (Role::LeftToe, 4),
+            (Role::RightHip, 5), (Role::RightKnee, 6), (Role::RightAnkle, 7), (Role::RightToe, 8),
+        ] {
+            rm.set(r, j);
+        }
+        let plane = Plane { normal: [0.0, 1.0, 0.0], d: 0.0 };
+        let f = compute(FeatureSet::Extended, &[0.0, 0.5], &pos, 9, &rm, &plane);
+        let l = f.row(0, 1);
+        assert!((l[0] - 0.02).abs() < 1e-12); // F1
+        assert!((l[1] - 0.1).abs() < 1e-12); // F2
+        assert!(l[2].abs() < 1e-9); // straight left leg
+        assert!((l[3] - 90.0).abs() < 1e-9); // thigh straight down, pelvis normal horizontal
+        let expect_f5 = geom::angle([0.0, -0.4, 0.0], [0.0, -0.08, 0.15]).to_degrees();
+        assert!((l[4] - expect_f5).abs() < 1e-9);
+        assert_eq!(&l[5..8], &[-0.1, 0.02, 0.25]);
+        assert!((l[8] - 0.2).abs() < 1e-12); // 0.1 m in 0.5 s
+        let r = f.row(1, 1);
+        let expect_f3 = geom::angle([0.0, -0.4, 0.2], [0.0, -0.4, -0.2]).to_degrees();
+        assert!((r[2] - expect_f3).abs() < 1e-9);
+        assert_eq!(f.k, 22);
+    }
+}

@@ -1,0 +1,255 @@
+//! The floor.
+//!
+//! From the file when it has one (Kinect's floor clip plane); otherwise estimated from the feet:
+//!
+//! 1. The skeleton's up direction u: the mean over frames of pelvis minus mid-ankles, normalised. It follows a
+//!    tilted sensor (people stand upright, sensors do not).
+//! 2. Candidates: per sample, the lower of the two toe joints. One foot lifted for seconds leaves the other one
+//!    as the candidate; a jump gives a few high outliers.
+//! 3. A robust ridge regression of height h = u.p on the horizontal coordinates, h = c0 + c1 x + c2 y, by
+//!    iteratively reweighted least squares with Tukey's biweight (scale = MAD of residuals, at least 1 cm). The
+//!    ridge penalty lambda = W (0.25 m)^2 on the slopes pulls the normal toward u when the feet cover a small
+//!    area (walking in place: a 20 cm footprint cannot tell a tilt), and vanishes when they cover metres (a
+//!    walker approaching the sensor, whose floor tilt is then measured, not assumed).
+//! 4. The candidate choice (lower toe) is redone against the current plane in each of 12 iterations.
+//!
+//! The estimated plane passes through the toe joints at rest, not through the physical floor: a Kinect
+//! "FootLeft" joint sits a few centimetres above it, a BVH toe joint about the same. Heights (F1, F2) are
+//! relative to that level; where the file's floor clip plane is used they are relative to the real floor.
+
+use crate::geom::{self, Vec3};
+use crate::take::{Plane, Role};
+use serde::Serialize;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GroundSource {
+    File,
+    Estimated,
+    /// Too few foot samples for a fit: horizontal through the 5th percentile of toe heights.
+    Fallback,
+}
+
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Ground {
+    pub plane: Plane,
+    pub source: GroundSource,
+    /// RMS distance of the inlier candidates to the plane (metres); for a file plane, of the stance candidates.
+    pub residual_m: f64,
+    /// Share of candidates within 2.5 robust scales of the plane.
+    pub inlier_fraction: f64,
+    pub n_candidates: usize,
+    /// Angle between the plane normal and the skeleton's up direction (degrees).
+    pub tilt_from_skeleton_deg: f64,
+}
+
+/// Inputs: sample-major positions (missing filled or NaN), joint indices of the roles.
+pub struct GroundInput<'a> {
+    pub positions: &'a [Vec3],
+    pub n_joints: usize,
+    pub pelvis: usize,
+    pub ankles: [usize; 2],
+    pub toes: [usize; 2],
+}
+
+impl<'a> GroundInput<'a> {
+    pub fn from_roles(positions: &'a [Vec3], n_joints: usize, roles: &crate::take::RoleMap) -> Option<Self> {
+        Some(GroundInput {
+            positions,
+            n_joints,
+            pelvis: roles.get(Role::Pelvis)?,
+            ankles: [roles.get(Role::LeftAnkle)?, roles.get(Role::RightAnkle)?],
+            toes: [roles.get(Role::LeftToe)?, roles.get(Role::RightToe)?],
+        })
+    }
+    fn n(&self) -> usize {
+        self.positions.len() / self.n_joints.max(1)
+    }
+    fn p(&self, i: usize, j: usize) -> Vec3 {
+        self.positions[i * self.n_joints + j]
+    }
+}
+
+/// The skeleton's mean up direction; +y when it cannot be measured.
+pub fn skeleton_up(g: &GroundInput) -> Vec3 {
+    let mut acc = [0.0; 3];
+    for i in 0..g.n() {
+        let (a, b, c) = (g.p(i, g.pelvis), g.p(i, g.ankles[0]), g.p(i, g.ankles[1]));
+        if geom::is_present(a) && geom::is_present(b) && geom::is_present(c) {
+            acc = geom::add(acc, geom::normalize(geom::sub(a, geom::scale(geom::add(b, c), 0.5))));
+        }
+    }
+    let u = geom::normalize(acc);
+    if geom::norm(u) > 0.5 {
+        u
+    } else {
+        [0.0, 1.0, 0.0]
+    }
+}
+
+fn basis(u: Vec3) -> (Vec3, Vec3) {
+    let a = if u[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 0.0, 1.0] };
+    let e1 = geom::normalize(geom::cross(u, a));
+    let e2 = geom::cross(u, e1);
+    (e1, e2)
+}
+
+fn tukey(r: f64, c: f64) -> f64 {
+    let x = r / c;
+    if x.abs() >= 1.0 {
+        0.0
+    } else {
+        let t = 1.0 - x * x;
+        t * t
+    }
+}
+
+/// Estimate the ground plane, or take the file's.
+pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
+    let u = skeleton_up(g);
+    let n = g.n();
+    // Candidate toe points per sample (both toes; the lower one is chosen per iteration).
+    let toes: Vec<[Vec3; 2]> = (0..n).map(|i| [g.p(i, g.toes[0]), g.p(i, g.toes[1])]).collect();
+    let lower = |pl: &Plane, t: &[Vec3; 2]| -> Option<Vec3> {
+        match (geom::is_present(t[0]), geom::is_present(t[1])) {
+            (true, true) => Some(if pl.height(t[0]) <= pl.height(t[1]) { t[0] } else { t[1] }),
+            (true, false) => Some(t[0]),
+            (false, true) => Some(t[1]),
+            _ => None,
+        }
+    };
+    let stats = |pl: &Plane| -> (f64, f64, usize) {
+        let r: Vec<f64> = toes.iter().filter_map(|t| lower(pl, t)).map(|p| pl.height(p)).collect();
+        let s = geom::mad_sigma(&r).unwrap_or(0.01).max(0.01);
+        let inl: Vec<f64> = r.iter().copied().filter(|x| x.abs() < 2.5 * s).collect();
+        let rms = if inl.is_empty() { f64::NAN } else { (inl.iter().map(|x| x * x).sum::<f64>() / inl.len() as f64).sqrt() };
+        (rms, inl.len() as f64 / r.len().max(1) as f64, r.len())
+    };
+    let tilt = |pl: &Plane| geom::angle(pl.normal, u).to_degrees();
+    if let Some(fp) = file_plane {
+        let (rms, inl, k) = stats(&fp);
+        return Ground {
+            plane: fp,
+            source: GroundSource::File,
+            residual_m: rms,
+            inlier_fraction: inl,
+            n_candidates: k,
+            tilt_from_skeleton_deg: tilt(&fp),
+        };
+    }
+    let (e1, e2) = basis(u);
+    let horizontal = Plane { normal: u, d: 0.0 };
+    let first: Vec<Vec3> = toes.iter().filter_map(|t| lower(&horizontal, t)).collect();
+    let mut heights: Vec<f64> = first.iter().map(|p| geom::dot(u, *p)).collect();
+    let base = geom::quantile(&mut heights, 0.05).unwrap_or(0.0);
+    let fallback = Plane { normal: u, d: -base };
+    if first.len() < 10 {
+        let (rms, inl, k) = stats(&fallback);
+        return Ground {
+            plane: fallback,
+            source: GroundSource::Fallback,
+            residual_m: rms,
+            inlier_fraction: inl,
+            n_candidates: k,
+            tilt_from_skeleton_deg: 0.0,
+        };
+    }
+    let m = geom::scale(first.iter().fold([0.0; 3], |a, p| geom::add(a, *p)), 1.0 / first.len() as f64);
+    // Start from the 20th percentile height: most samples have a foot on the floor.
+    let mut hs: Vec<f64> = first.iter().map(|p| geom::dot(u, *p)).collect();
+    let mut c = [geom::quantile(&mut hs, 0.2).unwrap_or(base), 0.0, 0.0];
+    let to_plane = |c: &[f64; 3]| -> Plane {
+        let nrm = geom::sub(geom::sub(u, geom::scale(e1, c[1])), geom::scale(e2, c[2]));
+        let len = geom::norm(nrm);
+        let d = -(c[0] - c[1] * geom::dot(e1, m) - c[2] * geom::dot(e2, m));
+        Plane { normal: geom::scale(nrm, 1.0 / len), d: d / len }
+    };
+    let ridge = 0.25f64 * 0.25;
+    for _ in 0..12 {
+        let pl = to_plane(&c);
+        let pts: Vec<Vec3> = toes.iter().filter_map(|t| lower(&pl, t)).collect();
+        let res: Vec<f64> = pts.iter().map(|p| pl.height(*p)).collect();
+        let s = geom::mad_sigma(&res).unwrap_or(0.01).max(0.01);
+        let mut ata = nalgebra::Matrix3::<f64>::zeros();
+        let mut atb = nalgebra::Vector3::<f64>::zeros();
+        let mut wsum = 0.0;
+        for (p, r) in pts.iter().zip(&res) {
+            let w = tukey(*r, 4.685 * s);
+            if w == 0.0 {
+                continue;
+            }
+            let q = geom::sub(*p, m);
+            let row = nalgebra::Vector3::new(1.0, geom::dot(e1, q), geom::dot(e2, q));
+            ata += w * row * row.transpose();
+            atb += w * row * geom::dot(u, *p);
+            wsum += w;
+        }
+        if wsum <= 0.0 {
+            break;
+        }
+        ata[(1, 1)] += wsum * ridge;
+        ata[(2, 2)] += wsum * ridge;
+        match ata.lu().solve(&atb) {
+            Some(sol) if sol.iter().all(|v| v.is_finite()) => {
+                // Heights were regressed on centred coordinates, so c0 is the height at the centroid m.
+                c = [sol[0] + sol[1] * geom::dot(e1, m) + sol[2] * geom::dot(e2, m), sol[1], sol[2]];
+            }
+            _ => break,
+        }
+    }
+    let plane = to_plane(&c);
+    let (rms, inl, k) = stats(&plane);
+    Ground { plane, source: GroundSource::Estimated, residual_m: rms, inlier_fraction: inl, n_candidates: k, tilt_from_skeleton_deg: tilt(&plane) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic walker: pelvis 0.9 m above the floor, toes alternating on the floor and 10 cm up, walking
+    /// `span` metres along z on a floor tilted by `tilt` degrees about x.
+    fn walker(tilt_deg: f64, span: f64, lift_left_for: usize) -> (Vec<Vec3>, Vec3) {
+        let t = tilt_deg.to_radians();
+        let n = 300;
+        let up = [0.0, t.cos(), -t.sin()];
+        let fwd = [0.0, t.sin(), t.cos()];
+        let mut pos = Vec::new();
+        for i in 0..n {
+            let s = span * i as f64 / n as f64;
+            let ground_pt = geom::add(geom::scale(fwd, s + 1.0), [0.0, -1.0, 0.0]);
+            let phase = (i / 15) % 2 == 0;
+            let (hl, hr) = if i < lift_left_for { (0.3, 0.0) } else if phase { (0.0, 0.1) } else { (0.1, 0.0) };
+            let toe_l = geom::add(geom::add(ground_pt, [-0.1, 0.0, 0.0]), geom::scale(up, hl));
+            let toe_r = geom::add(geom::add(ground_pt, [0.1, 0.0, 0.0]), geom::scale(up, hr));
+            let ank_l = geom::add(toe_l, geom::scale(up, 0.08));
+            let ank_r = geom::add(toe_r, geom::scale(up, 0.08));
+            let pelvis = geom::add(ground_pt, geom::scale(up, 0.9));
+            pos.extend([pelvis, ank_l, ank_r, toe_l, toe_r]);
+        }
+        (pos, up)
+    }
+
+    fn fit(pos: &[Vec3]) -> Ground {
+        let g = GroundInput { positions: pos, n_joints: 5, pelvis: 0, ankles: [1, 2], toes: [3, 4] };
+        ground(&g, None)
+    }
+
+    #[test]
+    fn tilted_floor_walker_approaching() {
+        let (pos, up) = walker(12.0, 3.0, 0);
+        let g = fit(&pos);
+        assert_eq!(g.source, GroundSource::Estimated);
+        assert!(geom::angle(g.plane.normal, up).to_degrees() < 1.0, "{g:?}");
+        // Planted toes are on the plane.
+        assert!(g.plane.height(pos[3]).abs() < 0.01 || g.plane.height(pos[4]).abs() < 0.01);
+        assert!(g.residual_m < 0.01);
+    }
+
+    #[test]
+    fn one_foot_lifted_for_seconds() {
+        let (pos, _) = walker(0.0, 0.0, 200);
+        let g = fit(&pos);
+        assert!(g.plane.height(pos[4]).abs() < 0.01, "{g:?}");
+        assert!(g.plane.normal[1] > 0.999);
+    }
+}
