@@ -35,7 +35,15 @@ impl Method {
         }
     }
     pub fn from_name(s: &str) -> Option<Method> {
-        [Method::Svm, Method::Height, Method::Velocity, Method::Dual, Method::Knn].into_iter().find(|m| m.name() == s)
+        [
+            Method::Svm,
+            Method::Height,
+            Method::Velocity,
+            Method::Dual,
+            Method::Knn,
+        ]
+        .into_iter()
+        .find(|m| m.name() == s)
     }
 }
 
@@ -53,7 +61,12 @@ pub struct Thresholds {
 impl Default for Thresholds {
     /// The clean-mocap contact definition's numbers (4 cm, 0.5 m/s); `train` replaces them with fitted ones.
     fn default() -> Self {
-        Thresholds { height_m: 0.04, speed_mps: 0.5, dual_height_m: 0.04, dual_speed_mps: 0.5 }
+        Thresholds {
+            height_m: 0.04,
+            speed_mps: 0.5,
+            dual_height_m: 0.04,
+            dual_speed_mps: 0.5,
+        }
     }
 }
 
@@ -69,7 +82,9 @@ fn below(value: f64, thr: f64) -> f64 {
 
 /// The two inputs of the baselines for one foot: (toe height above its floor level, toe speed) per sample.
 pub fn baseline_inputs(f: &Features, foot: usize) -> (Vec<f64>, Vec<f64>) {
-    let h = f.column(foot, "toe_height_rel").unwrap_or_else(|| f.column(foot, "f1_toe_height").unwrap_or_default());
+    let h = f
+        .column(foot, "toe_height_rel")
+        .unwrap_or_else(|| f.column(foot, "f1_toe_height").unwrap_or_default());
     let v = f.column(foot, "f9_toe_speed").unwrap_or_default();
     (h, v)
 }
@@ -91,7 +106,9 @@ pub fn threshold_scores(method: Method, t: &Thresholds, h: &[f64], v: &[f64]) ->
 pub fn fit_thresholds(h: &[f64], v: &[f64], y: &[bool]) -> (Thresholds, [f64; 3]) {
     let grid = |x: &[f64]| -> Vec<f64> {
         let mut w = x.to_vec();
-        let mut g: Vec<f64> = (1..100).filter_map(|q| crate::geom::quantile(&mut w, q as f64 / 100.0)).collect();
+        let mut g: Vec<f64> = (1..100)
+            .filter_map(|q| crate::geom::quantile(&mut w, q as f64 / 100.0))
+            .collect();
         // Also "everything passes", so a useless feature can be switched off by the dual fit.
         if let Some(m) = w.iter().copied().filter(|x| x.is_finite()).reduce(f64::max) {
             g.push(m + m.abs() * 1e-9 + 1e-12);
@@ -105,7 +122,9 @@ pub fn fit_thresholds(h: &[f64], v: &[f64], y: &[bool]) -> (Thresholds, [f64; 3]
         ok as f64 / y.len().max(1) as f64
     };
     let best = |g: &[f64], x: &[f64]| -> (f64, f64) {
-        g.iter().map(|t| (*t, acc(&|i| x[i] < *t))).fold((f64::NAN, -1.0), |b, c| if c.1 > b.1 { c } else { b })
+        g.iter()
+            .map(|t| (*t, acc(&|i| x[i] < *t)))
+            .fold((f64::NAN, -1.0), |b, c| if c.1 > b.1 { c } else { b })
     };
     let (th, ah) = best(&gh, h);
     let (tv, av) = best(&gv, v);
@@ -158,7 +177,12 @@ mod tests {
 
     #[test]
     fn scores_match_thresholds() {
-        let t = Thresholds { height_m: 0.05, speed_mps: 0.4, dual_height_m: 0.05, dual_speed_mps: 0.4 };
+        let t = Thresholds {
+            height_m: 0.05,
+            speed_mps: 0.4,
+            dual_height_m: 0.05,
+            dual_speed_mps: 0.4,
+        };
         let s = threshold_scores(Method::Dual, &t, &[0.01, 0.01, 0.2], &[0.1, 0.9, 0.1]);
         assert!(s[0] > 0.5 && s[1] < 0.5 && s[2] < 0.5);
         assert!(s.iter().all(|p| (0.0..=1.0).contains(p)));

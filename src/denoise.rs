@@ -54,7 +54,9 @@ impl FilterKind {
         }
     }
     pub fn from_name(s: &str) -> Option<FilterKind> {
-        [FilterKind::None, FilterKind::AbfPaper, FilterKind::Abf].into_iter().find(|k| k.name() == s)
+        [FilterKind::None, FilterKind::AbfPaper, FilterKind::Abf]
+            .into_iter()
+            .find(|k| k.name() == s)
     }
 }
 
@@ -69,19 +71,30 @@ pub struct FilterSettings {
 
 impl Default for FilterSettings {
     fn default() -> Self {
-        FilterSettings { kind: FilterKind::Abf, radius: 3, inferred_weight: 0.3 }
+        FilterSettings {
+            kind: FilterKind::Abf,
+            radius: 3,
+            inferred_weight: 0.3,
+        }
     }
 }
 
 /// One bilateral average: `neighbours` are (time distance in frames, position, weight) and include the centre.
-pub fn bilateral(center: Vec3, neighbours: &[(f64, Vec3, f64)], sigma_t: f64, sigma_d: f64) -> Vec3 {
+pub fn bilateral(
+    center: Vec3,
+    neighbours: &[(f64, Vec3, f64)],
+    sigma_t: f64,
+    sigma_d: f64,
+) -> Vec3 {
     // Accumulate offsets from the centre: a constant trajectory comes back bit for bit, and large world
     // coordinates lose no precision.
     let mut acc = [0.0; 3];
     let mut wsum = 0.0;
     for &(dt, p, w) in neighbours {
         let d = geom::sub(p, center);
-        let g = w * (-(dt * dt) / (2.0 * sigma_t * sigma_t)).exp() * (-geom::dot(d, d) / (2.0 * sigma_d * sigma_d)).exp();
+        let g = w
+            * (-(dt * dt) / (2.0 * sigma_t * sigma_t)).exp()
+            * (-geom::dot(d, d) / (2.0 * sigma_d * sigma_d)).exp();
         acc = geom::add(acc, geom::scale(d, g));
         wsum += g;
     }
@@ -119,7 +132,10 @@ pub fn noise_sigma(s: &Samples, j: usize) -> Option<f64> {
 
 /// Whole-take 3D standard deviation of a joint (sqrt of the covariance trace), the paper's block statistic.
 fn whole_take_std(s: &Samples, j: usize) -> Option<f64> {
-    let pts: Vec<Vec3> = (0..s.len()).map(|i| s.pos(i, j)).filter(|p| geom::is_present(*p)).collect();
+    let pts: Vec<Vec3> = (0..s.len())
+        .map(|i| s.pos(i, j))
+        .filter(|p| geom::is_present(*p))
+        .collect();
     if pts.len() < 2 {
         return None;
     }
@@ -147,17 +163,23 @@ pub fn denoise(s: &Samples, settings: &FilterSettings) -> Vec<Vec3> {
     }
     let r = settings.radius.max(1);
     let mdt = s.median_dt().max(1e-9);
-    let present = |i: usize, j: usize| s.state(i, j) != Tracking::Missing && geom::is_present(s.pos(i, j));
+    let present =
+        |i: usize, j: usize| s.state(i, j) != Tracking::Missing && geom::is_present(s.pos(i, j));
 
     // sigma_d per joint, and the paper's per-frame sigma_t (shared by all joints).
     let (sigma_d, sigma_n): (Vec<f64>, Vec<f64>) = match settings.kind {
         FilterKind::AbfPaper => {
-            let sn = (0..nj).filter_map(|j| whole_take_std(s, j)).filter(|v| *v > 0.0).fold(f64::INFINITY, f64::min);
+            let sn = (0..nj)
+                .filter_map(|j| whole_take_std(s, j))
+                .filter(|v| *v > 0.0)
+                .fold(f64::INFINITY, f64::min);
             let sn = if sn.is_finite() { sn } else { 1e-3 };
             (vec![2.0 * sn; nj], vec![sn; nj])
         }
         _ => {
-            let sn: Vec<f64> = (0..nj).map(|j| noise_sigma(s, j).unwrap_or(0.01).max(0.001)).collect();
+            let sn: Vec<f64> = (0..nj)
+                .map(|j| noise_sigma(s, j).unwrap_or(0.01).max(0.001))
+                .collect();
             (sn.iter().map(|v| 2.0 * v).collect(), sn)
         }
     };
@@ -167,7 +189,10 @@ pub fn denoise(s: &Samples, settings: &FilterSettings) -> Vec<Vec3> {
         let c = s.pos(i, j);
         let mut acc = 0.0;
         let mut k = 0.0;
-        for t in [i.checked_sub(rr), (i + rr < n).then_some(i + rr)].into_iter().flatten() {
+        for t in [i.checked_sub(rr), (i + rr < n).then_some(i + rr)]
+            .into_iter()
+            .flatten()
+        {
             if present(t, j) {
                 acc += (-geom::dist2(s.pos(t, j), c) / (2.0 * sigma_u * sigma_u)).exp();
                 k += 1.0;
@@ -251,7 +276,11 @@ pub fn denoise(s: &Samples, settings: &FilterSettings) -> Vec<Vec3> {
                 if !present(t, j) {
                     continue;
                 }
-                let w = if t == i { 1.0 } else { weight(s.state(t, j), settings.inferred_weight) };
+                let w = if t == i {
+                    1.0
+                } else {
+                    weight(s.state(t, j), settings.inferred_weight)
+                };
                 nb.push(((s.times[t] - s.times[i]) / mdt, s.pos(t, j), w));
             }
             out[i * nj + j] = bilateral(s.pos(i, j), &nb, sigma_t, sigma_d[j]);
@@ -284,7 +313,11 @@ mod tests {
     /// bf = (0 + 0.3 * 0.196911 + 0.1 * 0.535261) / (1 + 0.196911 + 0.535261) = 0.112600 / 1.732172 = 0.065005
     #[test]
     fn golden_bilateral_by_hand() {
-        let nb = [(0.0, [0.0, 0.0, 0.0], 1.0), (1.0, [0.3, 0.0, 0.0], 1.0), (-1.0, [0.1, 0.0, 0.0], 1.0)];
+        let nb = [
+            (0.0, [0.0, 0.0, 0.0], 1.0),
+            (1.0, [0.3, 0.0, 0.0], 1.0),
+            (-1.0, [0.1, 0.0, 0.0], 1.0),
+        ];
         let v = bilateral([0.0; 3], &nb, 1.0, 0.2);
         assert!((v[0] - 0.065005).abs() < 1e-6, "{v:?}");
         // A zero-weight (missing) neighbour changes nothing.
@@ -298,7 +331,13 @@ mod tests {
             let mut s = samples(&[0.5; 12]);
             s.positions[4] = [f64::NAN; 3];
             s.tracking[4] = Tracking::Missing;
-            let out = denoise(&s, &FilterSettings { kind, ..Default::default() });
+            let out = denoise(
+                &s,
+                &FilterSettings {
+                    kind,
+                    ..Default::default()
+                },
+            );
             for (i, p) in out.iter().enumerate() {
                 if i == 4 {
                     assert!(p[0].is_nan());

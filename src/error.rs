@@ -38,10 +38,16 @@ impl std::fmt::Display for Location {
 
 impl Location {
     pub fn line(line: usize) -> Self {
-        Location { line: Some(line), ..Default::default() }
+        Location {
+            line: Some(line),
+            ..Default::default()
+        }
     }
     pub fn frame(frame: usize) -> Self {
-        Location { frame: Some(frame), ..Default::default() }
+        Location {
+            frame: Some(frame),
+            ..Default::default()
+        }
     }
     pub fn with_column(mut self, c: impl Into<String>) -> Self {
         self.column = Some(c.into());
@@ -53,7 +59,10 @@ impl Location {
 pub enum Error {
     /// The file could not be opened or read. `NotFound` becomes Python's `FileNotFoundError`.
     #[error("{}: {source}", path.display())]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
 
     /// The bytes are not a take of the expected layout.
     #[error("{at}: {message}")]
@@ -88,13 +97,22 @@ pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
     pub fn format(at: Location, message: impl Into<String>) -> Self {
-        Error::TakeFormat { at, message: message.into() }
+        Error::TakeFormat {
+            at,
+            message: message.into(),
+        }
     }
     pub fn content(at: Location, message: impl Into<String>) -> Self {
-        Error::TakeContent { at, message: message.into() }
+        Error::TakeContent {
+            at,
+            message: message.into(),
+        }
     }
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        Error::Io { path: path.into(), source }
+        Error::Io {
+            path: path.into(),
+            source,
+        }
     }
 
     /// Attach a file path to an error that was raised while parsing bytes (readers parse `&[u8]` and do not
@@ -107,11 +125,26 @@ impl Error {
             at
         };
         match self {
-            Error::TakeFormat { at, message } => Error::TakeFormat { at: set(at), message },
-            Error::TakeContent { at, message } => Error::TakeContent { at: set(at), message },
-            Error::BadValue { at, message } => Error::BadValue { at: set(at), message },
-            Error::Model { at, message } => Error::Model { at: set(at), message },
-            Error::Labels { at, message } => Error::Labels { at: set(at), message },
+            Error::TakeFormat { at, message } => Error::TakeFormat {
+                at: set(at),
+                message,
+            },
+            Error::TakeContent { at, message } => Error::TakeContent {
+                at: set(at),
+                message,
+            },
+            Error::BadValue { at, message } => Error::BadValue {
+                at: set(at),
+                message,
+            },
+            Error::Model { at, message } => Error::Model {
+                at: set(at),
+                message,
+            },
+            Error::Labels { at, message } => Error::Labels {
+                at: set(at),
+                message,
+            },
             other => other,
         }
     }

@@ -72,12 +72,18 @@ impl FeatureSet {
         }
     }
     pub fn from_name(s: &str) -> Option<FeatureSet> {
-        [FeatureSet::Paper, FeatureSet::Extended].into_iter().find(|f| f.name() == s)
+        [FeatureSet::Paper, FeatureSet::Extended]
+            .into_iter()
+            .find(|f| f.name() == s)
     }
     pub fn names(self) -> Vec<&'static str> {
         match self {
             FeatureSet::Paper => PAPER_NAMES.to_vec(),
-            FeatureSet::Extended => PAPER_NAMES.iter().chain(EXTENDED_NAMES.iter()).copied().collect(),
+            FeatureSet::Extended => PAPER_NAMES
+                .iter()
+                .chain(EXTENDED_NAMES.iter())
+                .copied()
+                .collect(),
         }
     }
     pub fn len(self) -> usize {
@@ -101,7 +107,11 @@ impl Features {
     }
     pub fn column(&self, foot: usize, name: &str) -> Option<Vec<f64>> {
         let c = self.set.names().iter().position(|n| *n == name)?;
-        Some((0..self.n).map(|i| self.feet[foot][i * self.k + c]).collect())
+        Some(
+            (0..self.n)
+                .map(|i| self.feet[foot][i * self.k + c])
+                .collect(),
+        )
     }
 }
 
@@ -116,7 +126,11 @@ fn speeds(times: &[f64], p: &[Vec3]) -> Vec<Vec3> {
     let n = p.len();
     (0..n)
         .map(|i| {
-            let (a, b) = if i == 0 { (0, 1.min(n - 1)) } else { (i - 1, i) };
+            let (a, b) = if i == 0 {
+                (0, 1.min(n - 1))
+            } else {
+                (i - 1, i)
+            };
             let dt = times[b] - times[a];
             if dt > 0.0 {
                 geom::scale(geom::sub(p[b], p[a]), 1.0 / dt)
@@ -129,12 +143,29 @@ fn speeds(times: &[f64], p: &[Vec3]) -> Vec<Vec3> {
 
 /// Compute features. `positions` are sample-major with missing values already filled (see
 /// `sampling::fill_missing`); `times` strictly increasing.
-pub fn compute(set: FeatureSet, times: &[f64], positions: &[Vec3], n_joints: usize, roles: &RoleMap, plane: &Plane) -> Features {
+pub fn compute(
+    set: FeatureSet,
+    times: &[f64],
+    positions: &[Vec3],
+    n_joints: usize,
+    roles: &RoleMap,
+    plane: &Plane,
+) -> Features {
     let n = times.len();
     let get = |r: Role| roles.get(r).unwrap_or(0);
     let feet = [
-        Foot { hip: get(Role::LeftHip), knee: get(Role::LeftKnee), ankle: get(Role::LeftAnkle), toe: get(Role::LeftToe) },
-        Foot { hip: get(Role::RightHip), knee: get(Role::RightKnee), ankle: get(Role::RightAnkle), toe: get(Role::RightToe) },
+        Foot {
+            hip: get(Role::LeftHip),
+            knee: get(Role::LeftKnee),
+            ankle: get(Role::LeftAnkle),
+            toe: get(Role::LeftToe),
+        },
+        Foot {
+            hip: get(Role::RightHip),
+            knee: get(Role::RightKnee),
+            ankle: get(Role::RightAnkle),
+            toe: get(Role::RightToe),
+        },
     ];
     let pelvis = get(Role::Pelvis);
     let p = |i: usize, j: usize| positions[i * n_joints + j];
@@ -145,25 +176,39 @@ pub fn compute(set: FeatureSet, times: &[f64], positions: &[Vec3], n_joints: usi
     let mut legs: Vec<f64> = Vec::with_capacity(2 * n);
     for f in &feet {
         for i in 0..n {
-            legs.push(geom::dist(p(i, f.hip), p(i, f.knee)) + geom::dist(p(i, f.knee), p(i, f.ankle)));
+            legs.push(
+                geom::dist(p(i, f.hip), p(i, f.knee)) + geom::dist(p(i, f.knee), p(i, f.ankle)),
+            );
         }
     }
     let leg = geom::median(&mut legs).filter(|l| *l > 1e-3).unwrap_or(0.8);
 
-    let toe_h: Vec<Vec<f64>> = feet.iter().map(|f| (0..n).map(|i| plane.height(p(i, f.toe))).collect()).collect();
-    let ank_h: Vec<Vec<f64>> = feet.iter().map(|f| (0..n).map(|i| plane.height(p(i, f.ankle))).collect()).collect();
+    let toe_h: Vec<Vec<f64>> = feet
+        .iter()
+        .map(|f| (0..n).map(|i| plane.height(p(i, f.toe))).collect())
+        .collect();
+    let ank_h: Vec<Vec<f64>> = feet
+        .iter()
+        .map(|f| (0..n).map(|i| plane.height(p(i, f.ankle))).collect())
+        .collect();
     let level = |v: &Vec<f64>| {
         let mut w = v.clone();
         geom::quantile(&mut w, 0.05).unwrap_or(0.0)
     };
-    let toe_rel: Vec<Vec<f64>> = toe_h.iter().map(|v| {
-        let l = level(v);
-        v.iter().map(|h| h - l).collect()
-    }).collect();
-    let ank_rel: Vec<Vec<f64>> = ank_h.iter().map(|v| {
-        let l = level(v);
-        v.iter().map(|h| h - l).collect()
-    }).collect();
+    let toe_rel: Vec<Vec<f64>> = toe_h
+        .iter()
+        .map(|v| {
+            let l = level(v);
+            v.iter().map(|h| h - l).collect()
+        })
+        .collect();
+    let ank_rel: Vec<Vec<f64>> = ank_h
+        .iter()
+        .map(|v| {
+            let l = level(v);
+            v.iter().map(|h| h - l).collect()
+        })
+        .collect();
 
     let k = set.len();
     let mut out = [vec![0.0; n * k], vec![0.0; n * k]];
@@ -196,19 +241,29 @@ pub fn compute(set: FeatureSet, times: &[f64], positions: &[Vec3], n_joints: usi
             row[9] = geom::norm(ank_v[i]);
             if set == FeatureSet::Extended {
                 // Body frame: lateral along the hip axis projected on the floor.
-                let lat = geom::normalize(geom::sub(hip_axis, geom::scale(up, geom::dot(hip_axis, up))));
+                let lat = geom::normalize(geom::sub(
+                    hip_axis,
+                    geom::scale(up, geom::dot(hip_axis, up)),
+                ));
                 let fwd = geom::cross(up, lat);
                 let rel = geom::sub(toe, hc);
                 let split = |v: Vec3| {
                     let vv = geom::dot(v, up);
-                    (vv / leg, geom::norm(geom::sub(v, geom::scale(up, vv))) / leg)
+                    (
+                        vv / leg,
+                        geom::norm(geom::sub(v, geom::scale(up, vv))) / leg,
+                    )
                 };
                 let (tv, th) = split(toe_v[i]);
                 let (av, ah) = split(ank_v[i]);
                 let lo = i.saturating_sub(3);
                 let hi = (i + 3).min(n - 1);
-                let min3 = toe_rel[fi][lo..=hi].iter().copied().fold(f64::INFINITY, f64::min);
-                let mut win: Vec<f64> = toe_speed[i.saturating_sub(2)..=(i + 2).min(n - 1)].to_vec();
+                let min3 = toe_rel[fi][lo..=hi]
+                    .iter()
+                    .copied()
+                    .fold(f64::INFINITY, f64::min);
+                let mut win: Vec<f64> =
+                    toe_speed[i.saturating_sub(2)..=(i + 2).min(n - 1)].to_vec();
                 let med5 = geom::median(&mut win).unwrap_or(toe_speed[i]);
                 let e = &mut row[10..];
                 e[0] = toe_rel[fi][i];
@@ -232,7 +287,12 @@ pub fn compute(set: FeatureSet, times: &[f64], positions: &[Vec3], n_joints: usi
             }
         }
     }
-    Features { set, n, k, feet: out }
+    Features {
+        set,
+        n,
+        k,
+        feet: out,
+    }
 }
 
 #[cfg(test)]
@@ -259,12 +319,22 @@ mod tests {
         pos.extend(pose(0.1));
         let mut rm = RoleMap::default();
         for (r, j) in [
-            (Role::Pelvis, 0), (Role::LeftHip, 1), (Role::LeftKnee, 2), (Role::LeftAnkle, 3), (Role::LeftToe, 4),
-            (Role::RightHip, 5), (Role::RightKnee, 6), (Role::RightAnkle, 7), (Role::RightToe, 8),
+            (Role::Pelvis, 0),
+            (Role::LeftHip, 1),
+            (Role::LeftKnee, 2),
+            (Role::LeftAnkle, 3),
+            (Role::LeftToe, 4),
+            (Role::RightHip, 5),
+            (Role::RightKnee, 6),
+            (Role::RightAnkle, 7),
+            (Role::RightToe, 8),
         ] {
             rm.set(r, j);
         }
-        let plane = Plane { normal: [0.0, 1.0, 0.0], d: 0.0 };
+        let plane = Plane {
+            normal: [0.0, 1.0, 0.0],
+            d: 0.0,
+        };
         let f = compute(FeatureSet::Extended, &[0.0, 0.5], &pos, 9, &rm, &plane);
         let l = f.row(0, 1);
         assert!((l[0] - 0.02).abs() < 1e-12); // F1

@@ -21,7 +21,11 @@ pub fn dot(a: Vec3, b: Vec3) -> f64 {
 }
 #[inline]
 pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 #[inline]
 pub fn norm(a: Vec3) -> f64 {
@@ -102,7 +106,9 @@ mod tests {
         let mut v = vec![0.0, 10.0];
         assert_eq!(quantile(&mut v, 0.05), Some(0.5));
         assert_eq!(median(&mut []), None);
-        assert!((angle([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]) - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert!(
+            (angle([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]) - std::f64::consts::FRAC_PI_2).abs() < 1e-12
+        );
         assert!(angle([0.0; 3], [1.0, 0.0, 0.0]).is_nan());
     }
 }

@@ -53,7 +53,11 @@ pub struct GroundInput<'a> {
 }
 
 impl<'a> GroundInput<'a> {
-    pub fn from_roles(positions: &'a [Vec3], n_joints: usize, roles: &crate::take::RoleMap) -> Option<Self> {
+    pub fn from_roles(
+        positions: &'a [Vec3],
+        n_joints: usize,
+        roles: &crate::take::RoleMap,
+    ) -> Option<Self> {
         Some(GroundInput {
             positions,
             n_joints,
@@ -76,7 +80,10 @@ pub fn skeleton_up(g: &GroundInput) -> Vec3 {
     for i in 0..g.n() {
         let (a, b, c) = (g.p(i, g.pelvis), g.p(i, g.ankles[0]), g.p(i, g.ankles[1]));
         if geom::is_present(a) && geom::is_present(b) && geom::is_present(c) {
-            acc = geom::add(acc, geom::normalize(geom::sub(a, geom::scale(geom::add(b, c), 0.5))));
+            acc = geom::add(
+                acc,
+                geom::normalize(geom::sub(a, geom::scale(geom::add(b, c), 0.5))),
+            );
         }
     }
     let u = geom::normalize(acc);
@@ -88,7 +95,11 @@ pub fn skeleton_up(g: &GroundInput) -> Vec3 {
 }
 
 fn basis(u: Vec3) -> (Vec3, Vec3) {
-    let a = if u[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 0.0, 1.0] };
+    let a = if u[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 0.0, 1.0]
+    };
     let e1 = geom::normalize(geom::cross(u, a));
     let e2 = geom::cross(u, e1);
     (e1, e2)
@@ -109,20 +120,34 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
     let u = skeleton_up(g);
     let n = g.n();
     // Candidate toe points per sample (both toes; the lower one is chosen per iteration).
-    let toes: Vec<[Vec3; 2]> = (0..n).map(|i| [g.p(i, g.toes[0]), g.p(i, g.toes[1])]).collect();
+    let toes: Vec<[Vec3; 2]> = (0..n)
+        .map(|i| [g.p(i, g.toes[0]), g.p(i, g.toes[1])])
+        .collect();
     let lower = |pl: &Plane, t: &[Vec3; 2]| -> Option<Vec3> {
         match (geom::is_present(t[0]), geom::is_present(t[1])) {
-            (true, true) => Some(if pl.height(t[0]) <= pl.height(t[1]) { t[0] } else { t[1] }),
+            (true, true) => Some(if pl.height(t[0]) <= pl.height(t[1]) {
+                t[0]
+            } else {
+                t[1]
+            }),
             (true, false) => Some(t[0]),
             (false, true) => Some(t[1]),
             _ => None,
         }
     };
     let stats = |pl: &Plane| -> (f64, f64, usize) {
-        let r: Vec<f64> = toes.iter().filter_map(|t| lower(pl, t)).map(|p| pl.height(p)).collect();
+        let r: Vec<f64> = toes
+            .iter()
+            .filter_map(|t| lower(pl, t))
+            .map(|p| pl.height(p))
+            .collect();
         let s = geom::mad_sigma(&r).unwrap_or(0.01).max(0.01);
         let inl: Vec<f64> = r.iter().copied().filter(|x| x.abs() < 2.5 * s).collect();
-        let rms = if inl.is_empty() { f64::NAN } else { (inl.iter().map(|x| x * x).sum::<f64>() / inl.len() as f64).sqrt() };
+        let rms = if inl.is_empty() {
+            f64::NAN
+        } else {
+            (inl.iter().map(|x| x * x).sum::<f64>() / inl.len() as f64).sqrt()
+        };
         (rms, inl.len() as f64 / r.len().max(1) as f64, r.len())
     };
     let tilt = |pl: &Plane| geom::angle(pl.normal, u).to_degrees();
@@ -142,7 +167,10 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
     let first: Vec<Vec3> = toes.iter().filter_map(|t| lower(&horizontal, t)).collect();
     let mut heights: Vec<f64> = first.iter().map(|p| geom::dot(u, *p)).collect();
     let base = geom::quantile(&mut heights, 0.05).unwrap_or(0.0);
-    let fallback = Plane { normal: u, d: -base };
+    let fallback = Plane {
+        normal: u,
+        d: -base,
+    };
     if first.len() < 10 {
         let (rms, inl, k) = stats(&fallback);
         return Ground {
@@ -154,7 +182,10 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
             tilt_from_skeleton_deg: 0.0,
         };
     }
-    let m = geom::scale(first.iter().fold([0.0; 3], |a, p| geom::add(a, *p)), 1.0 / first.len() as f64);
+    let m = geom::scale(
+        first.iter().fold([0.0; 3], |a, p| geom::add(a, *p)),
+        1.0 / first.len() as f64,
+    );
     // Start from the 20th percentile height: most samples have a foot on the floor.
     let mut hs: Vec<f64> = first.iter().map(|p| geom::dot(u, *p)).collect();
     let mut c = [geom::quantile(&mut hs, 0.2).unwrap_or(base), 0.0, 0.0];
@@ -162,7 +193,10 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
         let nrm = geom::sub(geom::sub(u, geom::scale(e1, c[1])), geom::scale(e2, c[2]));
         let len = geom::norm(nrm);
         let d = -(c[0] - c[1] * geom::dot(e1, m) - c[2] * geom::dot(e2, m));
-        Plane { normal: geom::scale(nrm, 1.0 / len), d: d / len }
+        Plane {
+            normal: geom::scale(nrm, 1.0 / len),
+            d: d / len,
+        }
     };
     let ridge = 0.25f64 * 0.25;
     for _ in 0..12 {
@@ -191,15 +225,23 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
         ata[(2, 2)] += wsum * ridge;
         match ata.lu().solve(&atb) {
             Some(sol) if sol.iter().all(|v| v.is_finite()) => {
-                // Heights were regressed on centred coordinates, so c0 is the height at the centroid m.
-                c = [sol[0] + sol[1] * geom::dot(e1, m) + sol[2] * geom::dot(e2, m), sol[1], sol[2]];
+                // Heights were regressed on centred coordinates: c0 is the height at the centroid m, which is
+                // what `to_plane` expects.
+                c = [sol[0], sol[1], sol[2]];
             }
             _ => break,
         }
     }
     let plane = to_plane(&c);
     let (rms, inl, k) = stats(&plane);
-    Ground { plane, source: GroundSource::Estimated, residual_m: rms, inlier_fraction: inl, n_candidates: k, tilt_from_skeleton_deg: tilt(&plane) }
+    Ground {
+        plane,
+        source: GroundSource::Estimated,
+        residual_m: rms,
+        inlier_fraction: inl,
+        n_candidates: k,
+        tilt_from_skeleton_deg: tilt(&plane),
+    }
 }
 
 #[cfg(test)]
@@ -218,7 +260,13 @@ mod tests {
             let s = span * i as f64 / n as f64;
             let ground_pt = geom::add(geom::scale(fwd, s + 1.0), [0.0, -1.0, 0.0]);
             let phase = (i / 15) % 2 == 0;
-            let (hl, hr) = if i < lift_left_for { (0.3, 0.0) } else if phase { (0.0, 0.1) } else { (0.1, 0.0) };
+            let (hl, hr) = if i < lift_left_for {
+                (0.3, 0.0)
+            } else if phase {
+                (0.0, 0.1)
+            } else {
+                (0.1, 0.0)
+            };
             let toe_l = geom::add(geom::add(ground_pt, [-0.1, 0.0, 0.0]), geom::scale(up, hl));
             let toe_r = geom::add(geom::add(ground_pt, [0.1, 0.0, 0.0]), geom::scale(up, hr));
             let ank_l = geom::add(toe_l, geom::scale(up, 0.08));
@@ -230,7 +278,13 @@ mod tests {
     }
 
     fn fit(pos: &[Vec3]) -> Ground {
-        let g = GroundInput { positions: pos, n_joints: 5, pelvis: 0, ankles: [1, 2], toes: [3, 4] };
+        let g = GroundInput {
+            positions: pos,
+            n_joints: 5,
+            pelvis: 0,
+            ankles: [1, 2],
+            toes: [3, 4],
+        };
         ground(&g, None)
     }
 

@@ -10,9 +10,13 @@ pub mod geom;
 pub mod take;
 
 pub use error::{Error, Result};
-pub mod denoise;
-pub mod sampling;
-pub mod ground;
-pub mod features;
 pub mod classify;
+pub mod denoise;
+pub mod features;
+pub mod ground;
+pub mod labels;
+pub mod model;
+pub mod output;
+pub mod pipeline;
+pub mod sampling;
 pub mod segments;

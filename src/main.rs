@@ -1,1 +1,734 @@
-fn main() {}
+//! `footplant`: the command-line tool, a thin layer over the engine.
+//!
+//! Every error is one line on stderr naming the file and the line or frame, and exit status 2; no output file
+//! is left behind (outputs are written to a temporary name and renamed when complete).
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use footplant::classify::Method;
+use footplant::denoise::FilterKind;
+use footplant::error::{Error, Result};
+use footplant::model::Model;
+use footplant::pipeline::{self, DetectOptions};
+use footplant::segments::SegmentSettings;
+use footplant::take::{self, Axis, Format, ReadOptions, Skeleton, Take, Units};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(name = "footplant", version, about = "Detect foot plants in Kinect and mocap takes", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    cmd: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Label every frame planted / not planted per foot; writes the detect CSV (frame,time,left,right,left_p,right_p).
+    Detect(DetectArgs),
+    /// Describe a take: layout, joints and roles, units, frame rate and sampling, floor, noise, tracking.
+    Info(InfoArgs),
+    /// Write the filtered take as CSV in the input's own layout.
+    Denoise(DenoiseArgs),
+    /// Fit a model (threshold baselines) to labelled takes, or to clean mocap with reference labels.
+    Train(TrainArgs),
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum FormatArg {
+    Auto,
+    Csv,
+    Utkinect,
+    KinectV2Stream,
+    Bvh,
+    AzureJson,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MethodArg {
+    Svm,
+    Height,
+    Velocity,
+    Dual,
+    Knn,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum FilterArg {
+    None,
+    AbfPaper,
+    Abf,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum UnitsArg {
+    M,
+    Cm,
+    Mm,
+    In,
+    Cmu,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum PresetArg {
+    Auto,
+    KinectV1,
+    KinectV2,
+    Azure,
+    Cmu,
+    Bandai,
+    Mixamo,
+    Generic,
+}
+
+#[derive(Args, Clone)]
+struct ReadArgs {
+    /// Input layout (default: from the extension and content).
+    #[arg(long, value_enum, default_value = "auto")]
+    format: FormatArg,
+    /// Frame rate for files without a clock (default 30), or to override the file's clock.
+    #[arg(long)]
+    fps: Option<f64>,
+    /// Length units of the file (default: detected from the skeleton's leg length).
+    #[arg(long, value_enum)]
+    units: Option<UnitsArg>,
+    /// The file's up axis: +x, -x, +y, -y, +z, -z (default: detected from the skeleton).
+    #[arg(long, allow_hyphen_values = true)]
+    up: Option<String>,
+    /// Joint-role preset (default: recognised from the joint names).
+    #[arg(long, value_enum, default_value = "auto")]
+    preset: PresetArg,
+    /// JSON file mapping roles to joint names, e.g. {"left_toe": "L_Toe"}; overrides the preset.
+    #[arg(long)]
+    joint_map: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct DetectArgs {
+    /// Take files (.csv, .txt, .bvh, .json).
+    #[arg(required = true)]
+    takes: Vec<PathBuf>,
+    /// Output CSV (one take only). Without -o and --out-dir the CSV goes to standard output.
+    #[arg(short, long, conflicts_with = "out_dir")]
+    output: Option<PathBuf>,
+    /// Write <stem>_plants.csv (and <stem>_segments.json with --segments) per take into this folder.
+    #[arg(long)]
+    out_dir: Option<PathBuf>,
+    /// Model file (default: the model embedded in the binary).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Classifier (default: the model's default method).
+    #[arg(long, value_enum)]
+    method: Option<MethodArg>,
+    /// Denoising filter (default: the model's).
+    #[arg(long, value_enum)]
+    filter: Option<FilterArg>,
+    /// Drop plants shorter than this many seconds (default: the model's, 0.1).
+    #[arg(long)]
+    min_plant: Option<f64>,
+    /// Fill gaps between plants up to this many seconds (default: the model's, 0.05).
+    #[arg(long)]
+    max_gap: Option<f64>,
+    /// Also write plant segments as JSON: to this path for one take, or beside each CSV with --out-dir.
+    #[arg(long, num_args = 0..=1, default_missing_value = "")]
+    segments: Option<PathBuf>,
+    /// No progress lines on stderr.
+    #[arg(short, long)]
+    quiet: bool,
+    #[command(flatten)]
+    read: ReadArgs,
+}
+
+#[derive(Args)]
+struct InfoArgs {
+    #[arg(required = true)]
+    takes: Vec<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    read: ReadArgs,
+}
+
+#[derive(Args)]
+struct DenoiseArgs {
+    take: PathBuf,
+    #[arg(short, long)]
+    output: PathBuf,
+    #[arg(long, value_enum, default_value = "abf")]
+    filter: FilterArg,
+    #[command(flatten)]
+    read: ReadArgs,
+}
+
+#[derive(Args)]
+struct TrainArgs {
+    /// Training takes.
+    #[arg(required = true)]
+    takes: Vec<PathBuf>,
+    /// Output model file.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Label files (detect CSV layout), one per take in the same order, or a folder holding
+    /// <stem>_labels.csv / <stem>_plants.csv / <stem>.csv for each take. Without it, labels come from the
+    /// reference definition for clean mocap (toe or ankle within 4 cm of its floor level and slower than 0.5 m/s).
+    #[arg(long, num_args = 1..)]
+    labels: Vec<PathBuf>,
+    /// Filter used for the features.
+    #[arg(long, value_enum, default_value = "abf")]
+    filter: FilterArg,
+    /// The method the model defaults to.
+    #[arg(long, value_enum, default_value = "dual")]
+    default_method: MethodArg,
+    /// Licence note recorded in the model's provenance (repeatable).
+    #[arg(long)]
+    licence: Vec<String>,
+    #[arg(short, long)]
+    quiet: bool,
+    #[command(flatten)]
+    read: ReadArgs,
+}
+
+fn method(m: MethodArg) -> Method {
+    match m {
+        MethodArg::Svm => Method::Svm,
+        MethodArg::Height => Method::Height,
+        MethodArg::Velocity => Method::Velocity,
+        MethodArg::Dual => Method::Dual,
+        MethodArg::Knn => Method::Knn,
+    }
+}
+
+fn filter(f: FilterArg) -> FilterKind {
+    match f {
+        FilterArg::None => FilterKind::None,
+        FilterArg::AbfPaper => FilterKind::AbfPaper,
+        FilterArg::Abf => FilterKind::Abf,
+    }
+}
+
+fn read_options(a: &ReadArgs) -> Result<ReadOptions> {
+    let up = match &a.up {
+        None => None,
+        Some(s) => Some(Axis::from_name(s).ok_or_else(|| {
+            Error::InvalidArgument(format!("--up must be one of +x -x +y -y +z -z, got '{s}'"))
+        })?),
+    };
+    let joint_map = match &a.joint_map {
+        None => None,
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| Error::io(p, e))?;
+            let m: BTreeMap<String, String> =
+                serde_json::from_str(&text).map_err(|e| Error::TakeFormat {
+                    at: footplant::error::Location {
+                        path: Some(p.clone()),
+                        line: Some(e.line()),
+                        ..Default::default()
+                    },
+                    message: format!("joint map must be a JSON object of role -> joint name: {e}"),
+                })?;
+            Some(m)
+        }
+    };
+    if let Some(f) = a.fps {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(Error::InvalidArgument(format!(
+                "--fps must be a positive number, got {f}"
+            )));
+        }
+    }
+    Ok(ReadOptions {
+        format: match a.format {
+            FormatArg::Auto => None,
+            FormatArg::Csv => Some(Format::Csv),
+            FormatArg::Utkinect => Some(Format::UtKinect),
+            FormatArg::KinectV2Stream => Some(Format::KinectV2Stream),
+            FormatArg::Bvh => Some(Format::Bvh),
+            FormatArg::AzureJson => Some(Format::AzureJson),
+        },
+        units: a.units.map(|u| match u {
+            UnitsArg::M => Units::M,
+            UnitsArg::Cm => Units::Cm,
+            UnitsArg::Mm => Units::Mm,
+            UnitsArg::In => Units::Inch,
+            UnitsArg::Cmu => Units::Cmu,
+        }),
+        up,
+        fps: a.fps,
+        preset: match a.preset {
+            PresetArg::Auto => None,
+            PresetArg::KinectV1 => Some(Skeleton::KinectV1),
+            PresetArg::KinectV2 => Some(Skeleton::KinectV2),
+            PresetArg::Azure => Some(Skeleton::Azure),
+            PresetArg::Cmu => Some(Skeleton::Cmu),
+            PresetArg::Bandai => Some(Skeleton::Bandai),
+            PresetArg::Mixamo => Some(Skeleton::Mixamo),
+            PresetArg::Generic => Some(Skeleton::Generic),
+        },
+        joint_map,
+    })
+}
+
+fn load_model(p: &Option<PathBuf>) -> Result<Model> {
+    match p {
+        Some(p) => Model::load(p),
+        None => Ok(Model::embedded()),
+    }
+}
+
+fn stem(p: &Path) -> String {
+    p.file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "take".into())
+}
+
+/// Run `f` over many inputs: progress lines for more than one, every input tried, the first error returned.
+fn for_each_take<F: FnMut(&Path) -> Result<String>>(
+    takes: &[PathBuf],
+    quiet: bool,
+    mut f: F,
+) -> Result<()> {
+    let n = takes.len();
+    let mut failed = 0usize;
+    let mut first: Option<Error> = None;
+    for (i, p) in takes.iter().enumerate() {
+        let t0 = Instant::now();
+        match f(p) {
+            Ok(msg) => {
+                if n > 1 && !quiet {
+                    eprintln!(
+                        "[{}/{n}] {}: {msg} ({:.0} ms)",
+                        i + 1,
+                        p.display(),
+                        t0.elapsed().as_secs_f64() * 1e3
+                    );
+                }
+            }
+            Err(e) => {
+                failed += 1;
+                if n > 1 {
+                    eprintln!("[{}/{n}] error: {e}", i + 1);
+                }
+                first.get_or_insert(e);
+            }
+        }
+    }
+    match first {
+        None => Ok(()),
+        Some(e) if n == 1 => Err(e),
+        Some(_) => Err(Error::InvalidArgument(format!(
+            "{failed} of {n} takes failed (see above)"
+        ))),
+    }
+}
+
+fn cmd_detect(a: DetectArgs) -> Result<()> {
+    if a.takes.len() > 1 && a.output.is_some() {
+        return Err(Error::InvalidArgument(
+            "-o takes one input; use --out-dir for several".into(),
+        ));
+    }
+    if a.takes.len() > 1 && a.out_dir.is_none() {
+        return Err(Error::InvalidArgument(
+            "several takes need --out-dir DIR".into(),
+        ));
+    }
+    if let (Some(s), None, None) = (&a.segments, &a.out_dir, &a.output) {
+        if s.as_os_str().is_empty() {
+            return Err(Error::InvalidArgument(
+                "--segments needs a path unless --out-dir or -o is given".into(),
+            ));
+        }
+    }
+    let ro = read_options(&a.read)?;
+    let model = load_model(&a.model)?;
+    let mut seg = model.segments;
+    if let Some(v) = a.min_plant {
+        seg.min_plant_s = v;
+    }
+    if let Some(v) = a.max_gap {
+        seg.max_gap_s = v;
+    }
+    let opts = DetectOptions {
+        method: a.method.map(method),
+        filter: a.filter.map(filter),
+        segments: Some(SegmentSettings { ..seg }),
+    };
+    if let Some(d) = &a.out_dir {
+        std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
+    }
+    for_each_take(&a.takes, a.quiet, |p| {
+        let take = take::read(p, &ro)?;
+        let det = pipeline::detect(&take, &model, &opts).map_err(|e| e.in_file(p))?;
+        let csv = footplant::output::detection_csv(&take, &det);
+        let seg_path = match (&a.segments, &a.out_dir, &a.output) {
+            (None, ..) => None,
+            (Some(s), _, _) if !s.as_os_str().is_empty() && a.out_dir.is_none() => Some(s.clone()),
+            (Some(_), Some(d), _) => Some(d.join(format!("{}_segments.json", stem(p)))),
+            (Some(_), None, Some(o)) => Some(o.with_extension("segments.json")),
+            (Some(s), None, None) => Some(s.clone()),
+        };
+        match (&a.out_dir, &a.output) {
+            (Some(d), _) => footplant::output::write_atomic(
+                &d.join(format!("{}_plants.csv", stem(p))),
+                csv.as_bytes(),
+            )?,
+            (None, Some(o)) => footplant::output::write_atomic(o, csv.as_bytes())?,
+            (None, None) => {
+                use std::io::Write;
+                std::io::stdout()
+                    .write_all(csv.as_bytes())
+                    .map_err(|e| Error::io("<stdout>", e))?;
+            }
+        }
+        if let Some(sp) = seg_path {
+            footplant::output::write_atomic(
+                &sp,
+                footplant::output::segments_json(&take, &det).as_bytes(),
+            )?;
+        }
+        let pct = |k: usize| {
+            100.0 * det.labels[k].iter().filter(|b| **b).count() as f64 / take.n_frames() as f64
+        };
+        Ok(format!(
+            "{} frames, {} left / {} right plants, {:.0}% / {:.0}% planted",
+            take.n_frames(),
+            det.segments[0].len(),
+            det.segments[1].len(),
+            pct(0),
+            pct(1)
+        ))
+    })
+}
+
+fn info_json(take: &Take) -> Result<serde_json::Value> {
+    let a = pipeline::analyse(take, &footplant::denoise::FilterSettings::default())?;
+    let s = &a.samples;
+    let nj = take.n_joints();
+    let dts: Vec<f64> = s.times.windows(2).map(|w| w[1] - w[0]).collect();
+    let mdt = s.median_dt();
+    let irregular = dts
+        .iter()
+        .filter(|d| (**d - mdt).abs() > 0.25 * mdt)
+        .count();
+    let mut joints = Vec::new();
+    for j in 0..nj {
+        let count = |st: take::Tracking| {
+            (0..take.n_frames())
+                .filter(|f| take.state(*f, j) == st)
+                .count()
+        };
+        joints.push(serde_json::json!({
+            "name": take.joint_names[j],
+            "role": take.roles.role_of(j).map(|r| r.name()),
+            "tracked": count(take::Tracking::Tracked),
+            "inferred": count(take::Tracking::Inferred),
+            "missing": count(take::Tracking::Missing),
+        }));
+    }
+    let noise = |r: take::Role| {
+        take.joint(r)
+            .and_then(|j| footplant::denoise::noise_sigma(s, j))
+    };
+    Ok(serde_json::json!({
+        "path": take.path.as_ref().map(|p| p.display().to_string()),
+        "format": take.format.name(),
+        "skeleton": take.skeleton.name(),
+        "frames": take.n_frames(),
+        "samples": s.len(),
+        "duration_s": take.times.last().copied().unwrap_or(0.0),
+        "units": take.units.name(),
+        "up_axis": take.up.name(),
+        "time_source": take.time_source,
+        "sampling": {
+            "median_dt_s": mdt,
+            "fps": 1.0 / mdt,
+            "min_dt_s": dts.iter().copied().fold(f64::INFINITY, f64::min),
+            "max_dt_s": dts.iter().copied().fold(0.0, f64::max),
+            "irregular_steps": irregular,
+            "repeated_times": s.repeated_times,
+            "repeated_poses": s.repeated_poses,
+        },
+        "floor": {
+            "source": a.ground.source,
+            "normal": a.ground.plane.normal,
+            "offset_m": a.ground.plane.d,
+            "residual_m": a.ground.residual_m,
+            "inlier_fraction": a.ground.inlier_fraction,
+            "tilt_from_skeleton_deg": a.ground.tilt_from_skeleton_deg,
+        },
+        "noise_m": {
+            "left_toe": noise(take::Role::LeftToe),
+            "right_toe": noise(take::Role::RightToe),
+            "left_ankle": noise(take::Role::LeftAnkle),
+            "right_ankle": noise(take::Role::RightAnkle),
+            "pelvis": noise(take::Role::Pelvis),
+        },
+        "filled_values": a.filled,
+        "metadata": take.metadata,
+        "joints": joints,
+    }))
+}
+
+fn info_text(v: &serde_json::Value) -> String {
+    let g = |p: &str| v.pointer(p).cloned().unwrap_or(serde_json::Value::Null);
+    let f = |p: &str| g(p).as_f64().unwrap_or(f64::NAN);
+    let mut s = String::new();
+    use std::fmt::Write;
+    let _ = writeln!(s, "{}", g("/path").as_str().unwrap_or("<take>"));
+    let _ = writeln!(
+        s,
+        "  layout     {} ({} skeleton)",
+        g("/format").as_str().unwrap_or(""),
+        g("/skeleton").as_str().unwrap_or("")
+    );
+    let _ = writeln!(
+        s,
+        "  units      {} (up axis {})",
+        g("/units").as_str().unwrap_or(""),
+        g("/up_axis").as_str().unwrap_or("")
+    );
+    let _ = writeln!(
+        s,
+        "  frames     {} rows, {} distinct samples, {:.2} s",
+        g("/frames"),
+        g("/samples"),
+        f("/duration_s")
+    );
+    let _ = writeln!(
+        s,
+        "  sampling   {:.2} fps median (dt {:.1} ms, min {:.1}, max {:.1}); {} irregular steps, {} repeated times, {} repeated poses; clock {}",
+        f("/sampling/fps"),
+        1e3 * f("/sampling/median_dt_s"),
+        1e3 * f("/sampling/min_dt_s"),
+        1e3 * f("/sampling/max_dt_s"),
+        g("/sampling/irregular_steps"),
+        g("/sampling/repeated_times"),
+        g("/sampling/repeated_poses"),
+        g("/time_source")
+    );
+    let n = g("/floor/normal");
+    let _ = writeln!(
+        s,
+        "  floor      {} normal [{:.3}, {:.3}, {:.3}] offset {:.3} m, residual {:.1} mm, {:.0}% inliers, {:.1} deg from skeleton up",
+        g("/floor/source").as_str().unwrap_or(""),
+        n[0].as_f64().unwrap_or(f64::NAN),
+        n[1].as_f64().unwrap_or(f64::NAN),
+        n[2].as_f64().unwrap_or(f64::NAN),
+        f("/floor/offset_m"),
+        1e3 * f("/floor/residual_m"),
+        100.0 * f("/floor/inlier_fraction"),
+        f("/floor/tilt_from_skeleton_deg")
+    );
+    let _ = writeln!(
+        s,
+        "  noise      toes {:.1} / {:.1} mm, ankles {:.1} / {:.1} mm, pelvis {:.1} mm (3D, MAD of second differences)",
+        1e3 * f("/noise_m/left_toe"),
+        1e3 * f("/noise_m/right_toe"),
+        1e3 * f("/noise_m/left_ankle"),
+        1e3 * f("/noise_m/right_ankle"),
+        1e3 * f("/noise_m/pelvis")
+    );
+    let _ = writeln!(
+        s,
+        "  joints     name (role): tracked / inferred / missing frames"
+    );
+    for j in g("/joints").as_array().into_iter().flatten() {
+        let role = j["role"]
+            .as_str()
+            .map(|r| format!(" ({r})"))
+            .unwrap_or_default();
+        let _ = writeln!(
+            s,
+            "    {}{}: {} / {} / {}",
+            j["name"].as_str().unwrap_or(""),
+            role,
+            j["tracked"],
+            j["inferred"],
+            j["missing"]
+        );
+    }
+    s
+}
+
+fn cmd_info(a: InfoArgs) -> Result<()> {
+    let ro = read_options(&a.read)?;
+    let mut all = Vec::new();
+    for_each_take(&a.takes, true, |p| {
+        let take = take::read(p, &ro)?;
+        let v = info_json(&take).map_err(|e| e.in_file(p))?;
+        if !a.json {
+            print!("{}", info_text(&v));
+        }
+        all.push(v);
+        Ok(String::new())
+    })?;
+    if a.json {
+        let v = if all.len() == 1 {
+            all.remove(0)
+        } else {
+            serde_json::Value::Array(all)
+        };
+        println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+    }
+    Ok(())
+}
+
+fn cmd_denoise(a: DenoiseArgs) -> Result<()> {
+    let ro = read_options(&a.read)?;
+    let bytes = std::fs::read(&a.take).map_err(|e| Error::io(&a.take, e))?;
+    let take = take::read_bytes(&bytes, &a.take, &ro)?;
+    let settings = footplant::denoise::FilterSettings {
+        kind: filter(a.filter),
+        ..Default::default()
+    };
+    let s = footplant::sampling::Samples::from_take(&take);
+    let filtered = footplant::denoise::denoise(&s, &settings);
+    let nj = take.n_joints();
+    let mut per_frame = Vec::with_capacity(take.n_frames() * nj);
+    for f in 0..take.n_frames() {
+        let i = s.frame_to_sample[f];
+        per_frame.extend_from_slice(&filtered[i * nj..(i + 1) * nj]);
+    }
+    let out = footplant::output::positions_csv(&take, &bytes, &per_frame)
+        .map_err(|e| e.in_file(&a.take))?;
+    footplant::output::write_atomic(&a.output, out.as_bytes())
+}
+
+fn find_labels(dir: &Path, take: &Path) -> Option<PathBuf> {
+    let s = stem(take);
+    [
+        format!("{s}_labels.csv"),
+        format!("{s}_plants.csv"),
+        format!("{s}.csv"),
+    ]
+    .into_iter()
+    .map(|n| dir.join(n))
+    .find(|p| p.is_file())
+}
+
+fn cmd_train(a: TrainArgs) -> Result<()> {
+    let ro = read_options(&a.read)?;
+    let fk = filter(a.filter);
+    let settings = footplant::denoise::FilterSettings {
+        kind: fk,
+        ..Default::default()
+    };
+    if !a.labels.is_empty()
+        && !(a.labels.len() == 1 && a.labels[0].is_dir())
+        && a.labels.len() != a.takes.len()
+    {
+        return Err(Error::InvalidArgument(format!(
+            "{} label files for {} takes",
+            a.labels.len(),
+            a.takes.len()
+        )));
+    }
+    let (mut h, mut v, mut y) = (Vec::new(), Vec::new(), Vec::new());
+    let mut sources = Vec::new();
+    for_each_take(&a.takes, a.quiet, |p| {
+        let take = take::read(p, &ro)?;
+        let labels = if a.labels.is_empty() {
+            footplant::labels::reference_labels(&take).map_err(|e| e.in_file(p))?
+        } else if a.labels.len() == 1 && a.labels[0].is_dir() {
+            let lp = find_labels(&a.labels[0], p).ok_or_else(|| {
+                Error::InvalidArgument(format!(
+                    "no labels for {} in {}",
+                    p.display(),
+                    a.labels[0].display()
+                ))
+            })?;
+            footplant::labels::read_labels(&lp, take.n_frames())?
+        } else {
+            let i = a.takes.iter().position(|t| t == p).unwrap_or(0);
+            footplant::labels::read_labels(&a.labels[i], take.n_frames())?
+        };
+        let an = pipeline::analyse(&take, &settings).map_err(|e| e.in_file(p))?;
+        // One training row per distinct sample: the first frame of each sample carries its label.
+        let s = &an.samples;
+        let mut first_frame = vec![usize::MAX; s.len()];
+        for (f, si) in s.frame_to_sample.iter().enumerate() {
+            if first_frame[*si] == usize::MAX {
+                first_frame[*si] = f;
+            }
+        }
+        for foot in 0..2 {
+            let (hh, vv) = footplant::classify::baseline_inputs(&an.features, foot);
+            for i in 0..s.len() {
+                h.push(hh[i]);
+                v.push(vv[i]);
+                y.push(labels[foot][first_frame[i]]);
+            }
+        }
+        sources.push(p.display().to_string());
+        Ok(format!("{} frames", take.n_frames()))
+    })?;
+    let (t, acc) = footplant::classify::fit_thresholds(&h, &v, &y);
+    let mut model = Model {
+        filter: settings,
+        thresholds: t,
+        default_method: method(a.default_method),
+        ..Default::default()
+    };
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    model.provenance.command = format!("footplant {}", args.join(" "));
+    model.provenance.data = sources;
+    model.provenance.licences = a.licence.clone();
+    model
+        .provenance
+        .metrics
+        .insert("train_accuracy_height".into(), acc[0]);
+    model
+        .provenance
+        .metrics
+        .insert("train_accuracy_velocity".into(), acc[1]);
+    model
+        .provenance
+        .metrics
+        .insert("train_accuracy_dual".into(), acc[2]);
+    model
+        .provenance
+        .metrics
+        .insert("train_samples".into(), y.len() as f64);
+    model.provenance.how_measured = format!(
+        "per-sample, per-foot accuracy on the training takes themselves (not held out) against {}",
+        if a.labels.is_empty() {
+            "the reference clean-mocap definition (labels::reference_labels)"
+        } else {
+            "the given label files"
+        }
+    );
+    model.provenance.footplant_version = env!("CARGO_PKG_VERSION").into();
+    if !a.quiet {
+        eprintln!(
+            "fitted on {} samples: height < {:.3} m ({:.1}%), speed < {:.3} m/s ({:.1}%), dual {:.3} m & {:.3} m/s ({:.1}%) [training accuracy]",
+            y.len(),
+            t.height_m,
+            100.0 * acc[0],
+            t.speed_mps,
+            100.0 * acc[1],
+            t.dual_height_m,
+            t.dual_speed_mps,
+            100.0 * acc[2]
+        );
+    }
+    footplant::output::write_atomic(&a.output, model.to_json().as_bytes())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let res = match cli.cmd {
+        Cmd::Detect(a) => cmd_detect(a),
+        Cmd::Info(a) => cmd_info(a),
+        Cmd::Denoise(a) => cmd_denoise(a),
+        Cmd::Train(a) => cmd_train(a),
+    };
+    match res {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("footplant: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}

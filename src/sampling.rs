@@ -90,7 +90,11 @@ impl Samples {
                         st = st.max_state(take.state(k, j));
                     }
                 }
-                s.positions.push(if n > 0.0 { geom::scale(acc, 1.0 / n) } else { [f64::NAN; 3] });
+                s.positions.push(if n > 0.0 {
+                    geom::scale(acc, 1.0 / n)
+                } else {
+                    [f64::NAN; 3]
+                });
                 s.tracking.push(st);
             }
             for _ in start..end {
@@ -120,7 +124,10 @@ impl Samples {
     }
     /// Per-frame values from per-sample values.
     pub fn expand<T: Clone>(&self, per_sample: &[T]) -> Vec<T> {
-        self.frame_to_sample.iter().map(|s| per_sample[*s].clone()).collect()
+        self.frame_to_sample
+            .iter()
+            .map(|s| per_sample[*s].clone())
+            .collect()
     }
 }
 
@@ -140,7 +147,9 @@ pub fn fill_missing(times: &[f64], positions: &mut [Vec3], n_joints: usize) -> u
     let n = times.len();
     let mut filled = 0;
     for j in 0..n_joints {
-        let present: Vec<usize> = (0..n).filter(|&i| geom::is_present(positions[i * n_joints + j])).collect();
+        let present: Vec<usize> = (0..n)
+            .filter(|&i| geom::is_present(positions[i * n_joints + j]))
+            .collect();
         if present.is_empty() || present.len() == n {
             continue;
         }
@@ -179,6 +188,15 @@ mod tests {
         let nan = [f64::NAN; 3];
         let mut p = vec![nan, [1.0, 0.0, 0.0], nan, [3.0, 0.0, 0.0], nan];
         assert_eq!(fill_missing(&t, &mut p, 1), 3);
-        assert_eq!(p, vec![[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [3.0, 0.0, 0.0], [3.0, 0.0, 0.0]]);
+        assert_eq!(
+            p,
+            vec![
+                [1.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [2.0, 0.0, 0.0],
+                [3.0, 0.0, 0.0],
+                [3.0, 0.0, 0.0]
+            ]
+        );
     }
 }

@@ -17,7 +17,10 @@ pub struct SegmentSettings {
 
 impl Default for SegmentSettings {
     fn default() -> Self {
-        SegmentSettings { min_plant_s: 0.1, max_gap_s: 0.05 }
+        SegmentSettings {
+            min_plant_s: 0.1,
+            max_gap_s: 0.05,
+        }
     }
 }
 
@@ -46,7 +49,11 @@ pub fn spans(labels: &[bool]) -> Vec<Span> {
 }
 
 fn median_dt(times: &[f64]) -> f64 {
-    let mut d: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+    let mut d: Vec<f64> = times
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 0.0)
+        .collect();
     crate::geom::median(&mut d).unwrap_or(1.0 / 30.0)
 }
 
@@ -83,11 +90,20 @@ mod tests {
         for i in [0, 1, 2, 3, 5, 7, 8, 9, 11] {
             l[i] = true;
         }
-        let s = SegmentSettings { min_plant_s: 0.15, max_gap_s: 0.1 };
+        let s = SegmentSettings {
+            min_plant_s: 0.15,
+            max_gap_s: 0.1,
+        };
         let c = clean(&l, &t, &s);
         // Single samples (0.1 s) dropped; gap 4 (0.1 s) between 3 and 7 is 0.3 s: not filled.
-        assert_eq!(spans(&c), vec![Span { start: 0, end: 3 }, Span { start: 7, end: 9 }]);
-        let s2 = SegmentSettings { min_plant_s: 0.0, max_gap_s: 0.1 };
+        assert_eq!(
+            spans(&c),
+            vec![Span { start: 0, end: 3 }, Span { start: 7, end: 9 }]
+        );
+        let s2 = SegmentSettings {
+            min_plant_s: 0.0,
+            max_gap_s: 0.1,
+        };
         let c2 = clean(&l, &t, &s2);
         // Every gap is one sample (0.1 s): all filled.
         assert_eq!(spans(&c2), vec![Span { start: 0, end: 11 }]);

@@ -10,21 +10,30 @@ use crate::error::{Error, Location, Result};
 use serde_json::Value;
 
 fn schema(msg: impl Into<String>) -> Error {
-    Error::format(Location::default(), format!("Azure Kinect JSON: {}", msg.into()))
+    Error::format(
+        Location::default(),
+        format!("Azure Kinect JSON: {}", msg.into()),
+    )
 }
 
 pub fn parse(bytes: &[u8]) -> Result<RawTake> {
     let v: Value = serde_json::from_slice(bytes).map_err(|e| {
-        Error::format(Location::line(e.line()).with_column(e.column().to_string()), format!("broken JSON: {e}"))
+        Error::format(
+            Location::line(e.line()).with_column(e.column().to_string()),
+            format!("broken JSON: {e}"),
+        )
     })?;
-    let frames = v
-        .get("frames")
-        .and_then(Value::as_array)
-        .ok_or_else(|| schema("no \"frames\" array at the top level (is this an offline-processor output?)"))?;
+    let frames = v.get("frames").and_then(Value::as_array).ok_or_else(|| {
+        schema("no \"frames\" array at the top level (is this an offline-processor output?)")
+    })?;
     let names: Vec<String> = match v.get("joint_names").and_then(Value::as_array) {
         Some(a) => a
             .iter()
-            .map(|n| n.as_str().map(str::to_string).ok_or_else(|| schema("\"joint_names\" must hold strings")))
+            .map(|n| {
+                n.as_str()
+                    .map(str::to_string)
+                    .ok_or_else(|| schema("\"joint_names\" must hold strings"))
+            })
             .collect::<Result<_>>()?,
         None => AZURE_JOINTS.iter().map(|s| s.to_string()).collect(),
     };
@@ -32,11 +41,21 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
     // The body followed: the id seen in the most frames.
     let mut counts: std::collections::BTreeMap<i64, usize> = Default::default();
     for f in frames {
-        for b in f.get("bodies").and_then(Value::as_array).into_iter().flatten() {
-            *counts.entry(b.get("body_id").and_then(Value::as_i64).unwrap_or(0)).or_default() += 1;
+        for b in f
+            .get("bodies")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+        {
+            *counts
+                .entry(b.get("body_id").and_then(Value::as_i64).unwrap_or(0))
+                .or_default() += 1;
         }
     }
-    let body_id = counts.iter().max_by_key(|(id, n)| (**n, -**id)).map(|(id, _)| *id);
+    let body_id = counts
+        .iter()
+        .max_by_key(|(id, n)| (**n, -**id))
+        .map(|(id, _)| *id);
     let mut raw = RawTake::new(Format::AzureJson, names);
     raw.units_hint = Some(Units::Mm);
     let mut times = Vec::with_capacity(frames.len());
@@ -45,56 +64,81 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
         let t = f
             .get("timestamp_usec")
             .and_then(Value::as_f64)
-            .ok_or_else(|| Error::format(at(), "Azure Kinect JSON: frame without a numeric \"timestamp_usec\""))?;
+            .ok_or_else(|| {
+                Error::format(
+                    at(),
+                    "Azure Kinect JSON: frame without a numeric \"timestamp_usec\"",
+                )
+            })?;
         times.push(t / 1e6);
         let body = f
             .get("bodies")
             .and_then(Value::as_array)
-            .ok_or_else(|| Error::format(at(), "Azure Kinect JSON: frame without a \"bodies\" array"))?
+            .ok_or_else(|| {
+                Error::format(at(), "Azure Kinect JSON: frame without a \"bodies\" array")
+            })?
             .iter()
-            .find(|b| b.get("body_id").and_then(Value::as_i64).unwrap_or(0) == body_id.unwrap_or(0));
+            .find(|b| {
+                b.get("body_id").and_then(Value::as_i64).unwrap_or(0) == body_id.unwrap_or(0)
+            });
         match body {
             None => {
                 raw.positions.extend(std::iter::repeat_n([f64::NAN; 3], nj));
-                raw.tracking.extend(std::iter::repeat_n(Tracking::Missing, nj));
+                raw.tracking
+                    .extend(std::iter::repeat_n(Tracking::Missing, nj));
             }
             Some(b) => {
                 let jp = b
                     .get("joint_positions")
                     .and_then(Value::as_array)
-                    .ok_or_else(|| Error::format(at(), "Azure Kinect JSON: body without \"joint_positions\""))?;
+                    .ok_or_else(|| {
+                        Error::format(at(), "Azure Kinect JSON: body without \"joint_positions\"")
+                    })?;
                 if jp.len() != nj {
                     return Err(Error::format(
                         at(),
                         format!("Azure Kinect JSON: {} joint positions where there are {nj} joint names", jp.len()),
                     ));
                 }
-                let conf = b.get("joint_confidence").or_else(|| b.get("confidence_level")).and_then(Value::as_array);
+                let conf = b
+                    .get("joint_confidence")
+                    .or_else(|| b.get("confidence_level"))
+                    .and_then(Value::as_array);
                 for (j, p) in jp.iter().enumerate() {
                     let a = p.as_array().filter(|a| a.len() == 3).ok_or_else(|| {
-                        Error::format(at().with_column(raw.joint_names[j].clone()), "Azure Kinect JSON: a joint position must be [x, y, z]")
+                        Error::format(
+                            at().with_column(raw.joint_names[j].clone()),
+                            "Azure Kinect JSON: a joint position must be [x, y, z]",
+                        )
                     })?;
                     let mut xyz = [0.0; 3];
                     for k in 0..3 {
                         xyz[k] = a[k].as_f64().ok_or_else(|| {
-                            Error::format(at().with_column(raw.joint_names[j].clone()), "Azure Kinect JSON: a coordinate is not a number")
+                            Error::format(
+                                at().with_column(raw.joint_names[j].clone()),
+                                "Azure Kinect JSON: a coordinate is not a number",
+                            )
                         })?;
                     }
                     raw.positions.push(xyz);
                     // k4abt_joint_confidence_level_t: 0 none (out of view), 1 low (occluded, predicted),
                     // 2 medium, 3 high.
-                    raw.tracking.push(match conf.and_then(|c| c.get(j)).and_then(Value::as_i64) {
-                        Some(0) => Tracking::Missing,
-                        Some(1) => Tracking::Inferred,
-                        _ => Tracking::Tracked,
-                    });
+                    raw.tracking
+                        .push(match conf.and_then(|c| c.get(j)).and_then(Value::as_i64) {
+                            Some(0) => Tracking::Missing,
+                            Some(1) => Tracking::Inferred,
+                            _ => Tracking::Tracked,
+                        });
                 }
             }
         }
         raw.lines.push(0);
     }
     if frames.is_empty() {
-        return Err(Error::content(Location::default(), "Azure Kinect JSON: \"frames\" is empty"));
+        return Err(Error::content(
+            Location::default(),
+            "Azure Kinect JSON: \"frames\" is empty",
+        ));
     }
     raw.times = Some(times);
     if let Some(id) = body_id {
@@ -110,7 +154,9 @@ mod tests {
     #[test]
     fn reads_bodies_and_missing_frames() {
         let body = |x: f64| {
-            let jp: Vec<Value> = (0..32).map(|j| serde_json::json!([x + j as f64, -800.0, 2500.0])).collect();
+            let jp: Vec<Value> = (0..32)
+                .map(|j| serde_json::json!([x + j as f64, -800.0, 2500.0]))
+                .collect();
             serde_json::json!({"body_id": 1, "joint_positions": jp, "joint_confidence": vec![2; 32]})
         };
         let v = serde_json::json!({"frames": [
@@ -122,7 +168,13 @@ mod tests {
         assert_eq!(raw.joint_names[0], "PELVIS");
         assert_eq!(raw.positions[0], [1.0, -800.0, 2500.0]);
         assert_eq!(raw.tracking[32], Tracking::Missing);
-        assert!(parse(b"{\"frames\": 3}").unwrap_err().to_string().contains("frames"));
-        assert!(parse(b"{\"fr").unwrap_err().to_string().contains("broken JSON"));
+        assert!(parse(b"{\"frames\": 3}")
+            .unwrap_err()
+            .to_string()
+            .contains("frames"));
+        assert!(parse(b"{\"fr")
+            .unwrap_err()
+            .to_string()
+            .contains("broken JSON"));
     }
 }

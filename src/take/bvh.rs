@@ -35,7 +35,10 @@ impl<'a> Tokens<'a> {
     fn next(&mut self, what: &str) -> Result<(&'a str, usize)> {
         let t = self.toks.get(self.pos).copied().ok_or_else(|| {
             let line = self.toks.last().map(|t| t.1).unwrap_or(0);
-            Error::format(Location::line(line), format!("unexpected end of file: expected {what}"))
+            Error::format(
+                Location::line(line),
+                format!("unexpected end of file: expected {what}"),
+            )
         })?;
         self.pos += 1;
         Ok(t)
@@ -46,37 +49,71 @@ impl<'a> Tokens<'a> {
     fn expect(&mut self, word: &str) -> Result<usize> {
         let (t, line) = self.next(word)?;
         if !t.eq_ignore_ascii_case(word) {
-            return Err(Error::format(Location::line(line), format!("expected '{word}', found '{t}'")));
+            return Err(Error::format(
+                Location::line(line),
+                format!("expected '{word}', found '{t}'"),
+            ));
         }
         Ok(line)
     }
     fn number(&mut self, what: &str) -> Result<f64> {
         let (t, line) = self.next(what)?;
-        let v: f64 = t
-            .parse()
-            .map_err(|_| Error::format(Location::line(line), format!("expected a number for {what}, found '{t}'")))?;
+        let v: f64 = t.parse().map_err(|_| {
+            Error::format(
+                Location::line(line),
+                format!("expected a number for {what}, found '{t}'"),
+            )
+        })?;
         if !v.is_finite() {
-            return Err(Error::BadValue { at: Location::line(line), message: format!("{what} is not finite") });
+            return Err(Error::BadValue {
+                at: Location::line(line),
+                message: format!("{what} is not finite"),
+            });
         }
         Ok(v)
     }
 }
 
 /// Parse one JOINT/ROOT body after its name, recursively.
-fn parse_joint(tk: &mut Tokens, nodes: &mut Vec<Node>, name: String, parent: Option<usize>, nch: &mut usize) -> Result<()> {
+fn parse_joint(
+    tk: &mut Tokens,
+    nodes: &mut Vec<Node>,
+    name: String,
+    parent: Option<usize>,
+    nch: &mut usize,
+) -> Result<()> {
     tk.expect("{")?;
     tk.expect("OFFSET")?;
-    let offset = [tk.number("OFFSET x")?, tk.number("OFFSET y")?, tk.number("OFFSET z")?];
+    let offset = [
+        tk.number("OFFSET x")?,
+        tk.number("OFFSET y")?,
+        tk.number("OFFSET z")?,
+    ];
     let me = nodes.len();
-    nodes.push(Node { name, parent, offset, channels: Vec::new(), first_channel: *nch });
-    if tk.peek().is_some_and(|t| t.eq_ignore_ascii_case("CHANNELS")) {
+    nodes.push(Node {
+        name,
+        parent,
+        offset,
+        channels: Vec::new(),
+        first_channel: *nch,
+    });
+    if tk
+        .peek()
+        .is_some_and(|t| t.eq_ignore_ascii_case("CHANNELS"))
+    {
         tk.next("CHANNELS")?;
         let (t, line) = tk.next("channel count")?;
-        let n: usize = t
-            .parse()
-            .map_err(|_| Error::format(Location::line(line), format!("expected a channel count, found '{t}'")))?;
+        let n: usize = t.parse().map_err(|_| {
+            Error::format(
+                Location::line(line),
+                format!("expected a channel count, found '{t}'"),
+            )
+        })?;
         if n > 6 {
-            return Err(Error::format(Location::line(line), format!("{n} channels on one joint; at most 6 exist")));
+            return Err(Error::format(
+                Location::line(line),
+                format!("{n} channels on one joint; at most 6 exist"),
+            ));
         }
         for _ in 0..n {
             let (c, line) = tk.next("channel name")?;
@@ -90,7 +127,9 @@ fn parse_joint(tk: &mut Tokens, nodes: &mut Vec<Node>, name: String, parent: Opt
                 _ => {
                     return Err(Error::format(
                         Location::line(line),
-                        format!("unknown channel '{c}' (wrong channel count on the CHANNELS line?)"),
+                        format!(
+                            "unknown channel '{c}' (wrong channel count on the CHANNELS line?)"
+                        ),
                     ))
                 }
             };
@@ -109,13 +148,28 @@ fn parse_joint(tk: &mut Tokens, nodes: &mut Vec<Node>, name: String, parent: Opt
                 tk.expect("Site")?;
                 tk.expect("{")?;
                 tk.expect("OFFSET")?;
-                let offset = [tk.number("OFFSET x")?, tk.number("OFFSET y")?, tk.number("OFFSET z")?];
+                let offset = [
+                    tk.number("OFFSET x")?,
+                    tk.number("OFFSET y")?,
+                    tk.number("OFFSET z")?,
+                ];
                 tk.expect("}")?;
                 let name = format!("{}_End", nodes[me].name);
-                nodes.push(Node { name, parent: Some(me), offset, channels: Vec::new(), first_channel: *nch });
+                nodes.push(Node {
+                    name,
+                    parent: Some(me),
+                    offset,
+                    channels: Vec::new(),
+                    first_channel: *nch,
+                });
             }
             "}" => return Ok(()),
-            _ => return Err(Error::format(Location::line(line), format!("expected JOINT, End Site or '}}', found '{t}'"))),
+            _ => {
+                return Err(Error::format(
+                    Location::line(line),
+                    format!("expected JOINT, End Site or '}}', found '{t}'"),
+                ))
+            }
         }
     }
 }
@@ -132,14 +186,23 @@ fn axis_rot(axis: usize, deg: f64) -> Matrix3<f64> {
 
 pub fn parse(bytes: &[u8]) -> Result<RawTake> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
-        let line = bytes[..e.valid_up_to()].iter().filter(|b| **b == b'\n').count() + 1;
+        let line = bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|b| **b == b'\n')
+            .count()
+            + 1;
         Error::format(Location::line(line), "not UTF-8 text")
     })?;
     let all_lines: Vec<&str> = text.lines().collect();
     let motion_line = all_lines
         .iter()
         .position(|l| l.trim().eq_ignore_ascii_case("MOTION"))
-        .ok_or_else(|| Error::format(Location::default(), "no MOTION section (is the file truncated?)"))?;
+        .ok_or_else(|| {
+            Error::format(
+                Location::default(),
+                "no MOTION section (is the file truncated?)",
+            )
+        })?;
     let mut toks = Vec::new();
     for (i, l) in all_lines[..motion_line].iter().enumerate() {
         for t in l.split_whitespace() {
@@ -156,7 +219,10 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
         parse_joint(&mut tk, &mut nodes, n.to_string(), None, &mut nch)?;
     }
     if nodes.is_empty() {
-        return Err(Error::format(Location::line(1), "HIERARCHY has no ROOT joint"));
+        return Err(Error::format(
+            Location::line(1),
+            "HIERARCHY has no ROOT joint",
+        ));
     }
     // MOTION header.
     let mut li = motion_line + 1;
@@ -165,7 +231,10 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
             li += 1;
         }
         if li >= all_lines.len() {
-            return Err(Error::format(Location::line(li), format!("MOTION section ends before '{what}'")));
+            return Err(Error::format(
+                Location::line(li),
+                format!("MOTION section ends before '{what}'"),
+            ));
         }
         li += 1;
         Ok((li, all_lines[li - 1].trim()))
@@ -174,17 +243,33 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
     let n_frames: usize = frames_line
         .strip_prefix("Frames:")
         .and_then(|s| s.trim().parse().ok())
-        .ok_or_else(|| Error::format(Location::line(fl), format!("expected 'Frames: N', found '{frames_line}'")))?;
+        .ok_or_else(|| {
+            Error::format(
+                Location::line(fl),
+                format!("expected 'Frames: N', found '{frames_line}'"),
+            )
+        })?;
     let (tl, time_line) = next_line("Frame Time:")?;
     let frame_time: f64 = time_line
         .strip_prefix("Frame Time:")
         .and_then(|s| s.trim().parse().ok())
-        .ok_or_else(|| Error::format(Location::line(tl), format!("expected 'Frame Time: seconds', found '{time_line}'")))?;
+        .ok_or_else(|| {
+            Error::format(
+                Location::line(tl),
+                format!("expected 'Frame Time: seconds', found '{time_line}'"),
+            )
+        })?;
     if !(frame_time.is_finite() && frame_time > 0.0) {
-        return Err(Error::BadValue { at: Location::line(tl), message: format!("Frame Time must be positive, got {frame_time}") });
+        return Err(Error::BadValue {
+            at: Location::line(tl),
+            message: format!("Frame Time must be positive, got {frame_time}"),
+        });
     }
     if n_frames == 0 {
-        return Err(Error::content(Location::line(fl), "the BVH has zero frames"));
+        return Err(Error::content(
+            Location::line(fl),
+            "the BVH has zero frames",
+        ));
     }
     let names: Vec<String> = nodes.iter().map(|n| n.name.clone()).collect();
     let nj = nodes.len();
@@ -194,9 +279,11 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
         raw.units_hint = Some(Units::Cmu);
     }
     raw.native_fps = Some(1.0 / frame_time);
-    raw.positions.reserve(n_frames.saturating_mul(nj).min(1 << 26));
+    raw.positions
+        .reserve(n_frames.saturating_mul(nj).min(1 << 26));
     let mut vals = vec![0.0f64; nch];
-    let mut globals: Vec<(Matrix3<f64>, Vector3<f64>)> = vec![(Matrix3::identity(), Vector3::zeros()); nj];
+    let mut globals: Vec<(Matrix3<f64>, Vector3<f64>)> =
+        vec![(Matrix3::identity(), Vector3::zeros()); nj];
     let mut found = 0usize;
     let mut l = li;
     while found < n_frames {
@@ -218,7 +305,10 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
                 continue;
             }
             vals[k] = t.parse::<f64>().map_err(|_| {
-                Error::format(Location::line(l).with_column(format!("value {}", k + 1)), format!("not a number: '{t}'"))
+                Error::format(
+                    Location::line(l).with_column(format!("value {}", k + 1)),
+                    format!("not a number: '{t}'"),
+                )
             })?;
             k += 1;
         }
@@ -255,7 +345,8 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
     }
     raw.times = Some((0..n_frames).map(|i| i as f64 * frame_time).collect());
     raw.metadata.insert("bvh_channels".into(), nch.to_string());
-    raw.metadata.insert("bvh_frame_time".into(), frame_time.to_string());
+    raw.metadata
+        .insert("bvh_frame_time".into(), frame_time.to_string());
     Ok(raw)
 }
 
@@ -275,25 +366,45 @@ mod tests {
         // Frame 1: root at (1,10,0) turned 90 deg about z; the leg offset (0,-1,0) becomes (1,0,0);
         // the leg's own 90 deg about x (in the rotated frame) turns (0,-1,0) into (0,0,-1), then root z-rotation.
         let leg = p(1, 1);
-        assert!((leg[0] - 2.0).abs() < 1e-9 && (leg[1] - 10.0).abs() < 1e-9, "{leg:?}");
+        assert!(
+            (leg[0] - 2.0).abs() < 1e-9 && (leg[1] - 10.0).abs() < 1e-9,
+            "{leg:?}"
+        );
         let end = p(1, 2);
-        assert!((end[0] - 2.0).abs() < 1e-9 && (end[1] - 10.0).abs() < 1e-9 && (end[2] + 1.0).abs() < 1e-9, "{end:?}");
+        assert!(
+            (end[0] - 2.0).abs() < 1e-9
+                && (end[1] - 10.0).abs() < 1e-9
+                && (end[2] + 1.0).abs() < 1e-9,
+            "{end:?}"
+        );
         assert_eq!(raw.times.as_deref(), Some(&[0.0, 0.5][..]));
     }
 
     #[test]
     fn malformed_bvh_errors() {
         let no_motion = TWO.split("MOTION").next().unwrap();
-        assert!(parse(no_motion.as_bytes()).unwrap_err().to_string().contains("no MOTION"));
+        assert!(parse(no_motion.as_bytes())
+            .unwrap_err()
+            .to_string()
+            .contains("no MOTION"));
         let truncated = TWO.rsplit_once("1 10").unwrap().0;
-        assert!(parse(truncated.as_bytes()).unwrap_err().to_string().contains("truncated"));
+        assert!(parse(truncated.as_bytes())
+            .unwrap_err()
+            .to_string()
+            .contains("truncated"));
         let wrong = TWO.replace("0 10 0 0 0 0 0 0 0", "0 10 0 0 0 0 0 0");
         let e = parse(wrong.as_bytes()).unwrap_err().to_string();
         assert!(e.contains("8 values") && e.contains("line 19"), "{e}");
         let zero = TWO.replace("Frames: 2", "Frames: 0");
-        assert!(parse(zero.as_bytes()).unwrap_err().to_string().contains("zero frames"));
+        assert!(parse(zero.as_bytes())
+            .unwrap_err()
+            .to_string()
+            .contains("zero frames"));
         let no_time = TWO.replace("Frame Time: 0.5\n", "");
-        assert!(parse(no_time.as_bytes()).unwrap_err().to_string().contains("Frame Time"));
+        assert!(parse(no_time.as_bytes())
+            .unwrap_err()
+            .to_string()
+            .contains("Frame Time"));
         let bad_count = TWO.replace("CHANNELS 3 Xrotation", "CHANNELS 4 Xrotation");
         assert!(parse(bad_count.as_bytes()).is_err());
     }

@@ -75,11 +75,21 @@ fn time_unit(name: &str) -> Option<TimeUnit> {
 }
 
 fn is_floor(stem: &str) -> bool {
-    matches!(crate::take::joints::normalize(stem).as_str(), "floor" | "floorclipplane" | "floorplane" | "floorclip")
+    matches!(
+        crate::take::joints::normalize(stem).as_str(),
+        "floor" | "floorclipplane" | "floorplane" | "floorclip"
+    )
 }
 
 /// Read the header row into a layout.
-pub fn layout(header: &[String]) -> Result<(CsvLayout, [Option<usize>; 4], Vec<Option<usize>>, Option<TimeUnit>)> {
+pub fn layout(
+    header: &[String],
+) -> Result<(
+    CsvLayout,
+    [Option<usize>; 4],
+    Vec<Option<usize>>,
+    Option<TimeUnit>,
+)> {
     let mut joints: Vec<JointCols> = Vec::new();
     let mut time: Option<(usize, TimeUnit)> = None;
     let mut floor: [Option<usize>; 4] = [None; 4];
@@ -97,9 +107,16 @@ pub fn layout(header: &[String]) -> Result<(CsvLayout, [Option<usize>; 4], Vec<O
         }
         if let Some(stem) = split_suffix(name, &["trackingstate", "_state", ".state", "state"]) {
             let key = crate::take::joints::normalize(&stem);
-            match joints.iter_mut().find(|j| crate::take::joints::normalize(&j.name) == key) {
+            match joints
+                .iter_mut()
+                .find(|j| crate::take::joints::normalize(&j.name) == key)
+            {
                 Some(j) => j.state = Some(i),
-                None => joints.push(JointCols { name: stem, state: Some(i), ..Default::default() }),
+                None => joints.push(JointCols {
+                    name: stem,
+                    state: Some(i),
+                    ..Default::default()
+                }),
             }
             continue;
         }
@@ -128,24 +145,42 @@ pub fn layout(header: &[String]) -> Result<(CsvLayout, [Option<usize>; 4], Vec<O
             if key.is_empty() {
                 continue;
             }
-            match joints.iter_mut().find(|j| crate::take::joints::normalize(&j.name) == key) {
+            match joints
+                .iter_mut()
+                .find(|j| crate::take::joints::normalize(&j.name) == key)
+            {
                 Some(j) => {
                     if j.xyz[axis].is_none() {
                         j.xyz[axis] = Some(i);
                     }
                 }
                 None => {
-                    let mut j = JointCols { name: stem, ..Default::default() };
+                    let mut j = JointCols {
+                        name: stem,
+                        ..Default::default()
+                    };
                     j.xyz[axis] = Some(i);
                     joints.push(j);
                 }
             }
         }
     }
-    let complete: Vec<&JointCols> = joints.iter().filter(|j| j.xyz.iter().all(Option::is_some)).collect();
+    let complete: Vec<&JointCols> = joints
+        .iter()
+        .filter(|j| j.xyz.iter().all(Option::is_some))
+        .collect();
     let lay = CsvLayout {
         header: header.to_vec(),
-        joint_columns: complete.iter().map(|j| [j.xyz[0].unwrap_or(0), j.xyz[1].unwrap_or(0), j.xyz[2].unwrap_or(0)]).collect(),
+        joint_columns: complete
+            .iter()
+            .map(|j| {
+                [
+                    j.xyz[0].unwrap_or(0),
+                    j.xyz[1].unwrap_or(0),
+                    j.xyz[2].unwrap_or(0),
+                ]
+            })
+            .collect(),
         joint_names: complete.iter().map(|j| j.name.clone()).collect(),
         time_column: time.map(|t| t.0),
     };
@@ -187,7 +222,13 @@ pub fn records(bytes: &[u8]) -> Result<Vec<(usize, Vec<String>)>> {
     for rec in rdr.byte_records() {
         let rec = rec.map_err(|e| {
             let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
-            Error::format(Location { line: (line > 0).then_some(line), ..Default::default() }, format!("CSV syntax: {e}"))
+            Error::format(
+                Location {
+                    line: (line > 0).then_some(line),
+                    ..Default::default()
+                },
+                format!("CSV syntax: {e}"),
+            )
         })?;
         let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
         if rec.iter().all(|f| f.iter().all(u8::is_ascii_whitespace)) {
@@ -197,7 +238,10 @@ pub fn records(bytes: &[u8]) -> Result<Vec<(usize, Vec<String>)>> {
             .iter()
             .map(|f| {
                 std::str::from_utf8(f).map(str::to_string).map_err(|_| {
-                    Error::format(Location::line(line), "not UTF-8 text (is this a binary file?)")
+                    Error::format(
+                        Location::line(line),
+                        "not UTF-8 text (is this a binary file?)",
+                    )
                 })
             })
             .collect::<Result<Vec<_>>>()?;
@@ -208,15 +252,24 @@ pub fn records(bytes: &[u8]) -> Result<Vec<(usize, Vec<String>)>> {
 
 /// Number of meaningful header fields (a trailing comma gives an empty last name).
 fn header_width(h: &[String]) -> usize {
-    h.iter().rposition(|s| !s.trim().is_empty()).map(|i| i + 1).unwrap_or(0)
+    h.iter()
+        .rposition(|s| !s.trim().is_empty())
+        .map(|i| i + 1)
+        .unwrap_or(0)
 }
 
 pub fn parse(bytes: &[u8]) -> Result<RawTake> {
     let recs = records(bytes)?;
     let Some((hline, header)) = recs.first() else {
-        return Err(Error::content(Location::default(), "empty file: no header and no frames"));
+        return Err(Error::content(
+            Location::default(),
+            "empty file: no header and no frames",
+        ));
     };
-    if header.iter().all(|h| parse_cell(h).is_ok_and(|v| v.is_finite())) {
+    if header
+        .iter()
+        .all(|h| parse_cell(h).is_ok_and(|v| v.is_finite()))
+    {
         return Err(Error::format(
             Location::line(*hline),
             "the first row holds numbers, not column names; a CSV take needs a header such as Timestamp,FootLeftX,FootLeftY,FootLeftZ,...",
@@ -264,7 +317,10 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
                 Some(c) => parse_state(&row[c]).ok_or_else(|| {
                     Error::format(
                         Location::line(line).with_column(header[c].trim().to_string()),
-                        format!("not a tracking state: '{}' (use 0/1/2 or NotTracked/Inferred/Tracked)", row[c].trim()),
+                        format!(
+                            "not a tracking state: '{}' (use 0/1/2 or NotTracked/Inferred/Tracked)",
+                            row[c].trim()
+                        ),
                     )
                 })?,
                 None => Tracking::Tracked,
@@ -294,14 +350,19 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
     }
     debug_assert_eq!(raw.positions.len(), raw.lines.len() * nj);
     if raw.lines.is_empty() {
-        return Err(Error::content(Location::line(*hline), "header only: the file has no frames"));
+        return Err(Error::content(
+            Location::line(*hline),
+            "header only: the file has no frames",
+        ));
     }
     if lay.time_column.is_some() {
         raw.times = Some(times);
     }
     // Kinect writes a zero plane while it has not found the floor; use the median of the real ones.
-    let valid: Vec<[f64; 4]> =
-        floors.into_iter().filter(|f| f.iter().all(|v| v.is_finite()) && geom::norm([f[0], f[1], f[2]]) > 0.5).collect();
+    let valid: Vec<[f64; 4]> = floors
+        .into_iter()
+        .filter(|f| f.iter().all(|v| v.is_finite()) && geom::norm([f[0], f[1], f[2]]) > 0.5)
+        .collect();
     if !valid.is_empty() {
         let med = |k: usize| {
             let mut v: Vec<f64> = valid.iter().map(|f| f[k]).collect();
@@ -309,8 +370,14 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
         };
         let n = [med(0), med(1), med(2)];
         let len = geom::norm(n);
-        raw.floor = Some(Plane { normal: geom::scale(n, 1.0 / len), d: med(3) / len });
-        raw.metadata.insert("floor_source".into(), "file (floor clip plane columns)".into());
+        raw.floor = Some(Plane {
+            normal: geom::scale(n, 1.0 / len),
+            d: med(3) / len,
+        });
+        raw.metadata.insert(
+            "floor_source".into(),
+            "file (floor clip plane columns)".into(),
+        );
     }
     Ok(raw)
 }
@@ -326,8 +393,18 @@ mod tests {
     #[test]
     fn header_styles() {
         let (lay, _, states, t) = layout(&h(&[
-            "Timestamp", "FootLeftX", "FootLeftY", "FootLeftZ", "Foot_R_x", "Foot_R_y", "Foot_R_z", "Ankle.L.X",
-            "Ankle.L.Y", "Ankle.L.Z", "Foot_R_state", "HipDX",
+            "Timestamp",
+            "FootLeftX",
+            "FootLeftY",
+            "FootLeftZ",
+            "Foot_R_x",
+            "Foot_R_y",
+            "Foot_R_z",
+            "Ankle.L.X",
+            "Ankle.L.Y",
+            "Ankle.L.Z",
+            "Foot_R_state",
+            "HipDX",
         ]))
         .unwrap();
         assert_eq!(lay.joint_names, vec!["FootLeft", "Foot_R", "Ankle.L"]);
@@ -339,7 +416,16 @@ mod tests {
 
     #[test]
     fn ucalgary_continuation_columns() {
-        let (lay, _, _, t) = layout(&h(&["Foot Left X", " Y", " Z", " Ankle Left X", " Y", " Z ", "HipDX"])).unwrap();
+        let (lay, _, _, t) = layout(&h(&[
+            "Foot Left X",
+            " Y",
+            " Z",
+            " Ankle Left X",
+            " Y",
+            " Z ",
+            "HipDX",
+        ]))
+        .unwrap();
         assert_eq!(lay.joint_names, vec!["Foot Left", "Ankle Left"]);
         assert_eq!(lay.joint_columns[1], [3, 4, 5]);
         assert_eq!(t, None);
@@ -354,10 +440,19 @@ mod tests {
         assert!(raw.positions[1][0].is_nan());
         let bad = b"time,AX,AY,AZ\n0,1,2,3\n0.5,1,abc,1\n";
         let e = parse(bad).unwrap_err().to_string();
-        assert!(e.contains("line 3") && e.contains("AY") && e.contains("abc"), "{e}");
+        assert!(
+            e.contains("line 3") && e.contains("AY") && e.contains("abc"),
+            "{e}"
+        );
         let ragged = b"time,AX,AY,AZ\n0,1,2\n";
-        assert!(parse(ragged).unwrap_err().to_string().contains("ragged row"));
-        assert!(parse(b"time,AX,AY,AZ\n").unwrap_err().to_string().contains("header only"));
+        assert!(parse(ragged)
+            .unwrap_err()
+            .to_string()
+            .contains("ragged row"));
+        assert!(parse(b"time,AX,AY,AZ\n")
+            .unwrap_err()
+            .to_string()
+            .contains("header only"));
         assert!(parse(b"").unwrap_err().to_string().contains("empty file"));
     }
 

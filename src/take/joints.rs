@@ -273,14 +273,37 @@ fn presets() -> Vec<(Skeleton, Vec<(Role, &'static str)>)> {
     };
     let mut v = Vec::new();
     let mut k1 = legs(
-        "HipLeft", "HipRight", "KneeLeft", "KneeRight", "AnkleLeft", "AnkleRight", "FootLeft", "FootRight",
+        "HipLeft",
+        "HipRight",
+        "KneeLeft",
+        "KneeRight",
+        "AnkleLeft",
+        "AnkleRight",
+        "FootLeft",
+        "FootRight",
     );
-    k1.extend([(Pelvis, "HipCenter"), (Chest, "ShoulderCenter"), (Head, "Head")]);
+    k1.extend([
+        (Pelvis, "HipCenter"),
+        (Chest, "ShoulderCenter"),
+        (Head, "Head"),
+    ]);
     v.push((Skeleton::KinectV1, k1));
     let mut k2 = legs(
-        "HipLeft", "HipRight", "KneeLeft", "KneeRight", "AnkleLeft", "AnkleRight", "FootLeft", "FootRight",
+        "HipLeft",
+        "HipRight",
+        "KneeLeft",
+        "KneeRight",
+        "AnkleLeft",
+        "AnkleRight",
+        "FootLeft",
+        "FootRight",
     );
-    k2.extend([(Pelvis, "SpineBase"), (Chest, "SpineShoulder"), (Neck, "Neck"), (Head, "Head")]);
+    k2.extend([
+        (Pelvis, "SpineBase"),
+        (Chest, "SpineShoulder"),
+        (Neck, "Neck"),
+        (Head, "Head"),
+    ]);
     v.push((Skeleton::KinectV2, k2));
     let mut az = legs(
         "HIP_LEFT",
@@ -292,7 +315,12 @@ fn presets() -> Vec<(Skeleton, Vec<(Role, &'static str)>)> {
         "FOOT_LEFT",
         "FOOT_RIGHT",
     );
-    az.extend([(Pelvis, "PELVIS"), (Chest, "SPINE_CHEST"), (Neck, "NECK"), (Head, "HEAD")]);
+    az.extend([
+        (Pelvis, "PELVIS"),
+        (Chest, "SPINE_CHEST"),
+        (Neck, "NECK"),
+        (Head, "HEAD"),
+    ]);
     v.push((Skeleton::Azure, az));
     let mut cmu = legs(
         "LeftUpLeg",
@@ -304,7 +332,12 @@ fn presets() -> Vec<(Skeleton, Vec<(Role, &'static str)>)> {
         "LeftToeBase",
         "RightToeBase",
     );
-    cmu.extend([(Pelvis, "Hips"), (Neck, "Neck"), (Head, "Head"), (Chest, "Spine1")]);
+    cmu.extend([
+        (Pelvis, "Hips"),
+        (Neck, "Neck"),
+        (Head, "Head"),
+        (Chest, "Spine1"),
+    ]);
     v.push((Skeleton::Cmu, cmu));
     let mut bn = legs(
         "UpperLeg_L",
@@ -316,7 +349,12 @@ fn presets() -> Vec<(Skeleton, Vec<(Role, &'static str)>)> {
         "Toes_L",
         "Toes_R",
     );
-    bn.extend([(Pelvis, "Hips"), (Chest, "Chest"), (Neck, "Neck"), (Head, "Head")]);
+    bn.extend([
+        (Pelvis, "Hips"),
+        (Chest, "Chest"),
+        (Neck, "Neck"),
+        (Head, "Head"),
+    ]);
     v.push((Skeleton::Bandai, bn));
     let mut mx = legs(
         "LeftUpLeg",
@@ -337,7 +375,10 @@ fn presets() -> Vec<(Skeleton, Vec<(Role, &'static str)>)> {
 /// `foot.left` and `FootLeft` all become `footleft`.
 pub fn normalize(name: &str) -> String {
     let base = name.rsplit(':').next().unwrap_or(name);
-    base.chars().filter(|c| c.is_ascii_alphanumeric()).map(|c| c.to_ascii_lowercase()).collect()
+    base.chars()
+        .filter(|c| c.is_ascii_alphanumeric())
+        .map(|c| c.to_ascii_lowercase())
+        .collect()
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -348,9 +389,37 @@ enum Side {
 
 /// Base words of limb joints, as they appear once the side is removed.
 const LIMB_BASES: [&str; 31] = [
-    "hip", "upleg", "upperleg", "thigh", "femur", "hipjoint", "knee", "leg", "lowerleg", "shin", "calf", "tibia",
-    "ankle", "foot", "toe", "toes", "toebase", "ball", "bigtoe", "footindex", "heel", "shoulder", "should",
-    "upperarm", "arm", "elbow", "forearm", "lowerarm", "wrist", "hand", "clavicle",
+    "hip",
+    "upleg",
+    "upperleg",
+    "thigh",
+    "femur",
+    "hipjoint",
+    "knee",
+    "leg",
+    "lowerleg",
+    "shin",
+    "calf",
+    "tibia",
+    "ankle",
+    "foot",
+    "toe",
+    "toes",
+    "toebase",
+    "ball",
+    "bigtoe",
+    "footindex",
+    "heel",
+    "shoulder",
+    "should",
+    "upperarm",
+    "arm",
+    "elbow",
+    "forearm",
+    "lowerarm",
+    "wrist",
+    "hand",
+    "clavicle",
 ];
 
 /// Split a normalized name into (limb base, side) when it has one.
@@ -366,7 +435,11 @@ fn split_side(n: &str) -> Option<(&str, Side)> {
         ("r", Side::R, true),
     ];
     for (word, side, prefix) in tries {
-        let base = if prefix { n.strip_prefix(word) } else { n.strip_suffix(word) };
+        let base = if prefix {
+            n.strip_prefix(word)
+        } else {
+            n.strip_suffix(word)
+        };
         if let Some(b) = base {
             if LIMB_BASES.contains(&b) {
                 return Some((b, side));
@@ -383,10 +456,25 @@ fn generic_roles(names: &[String]) -> RoleMap {
     let find_center = |cands: &[&str]| -> Option<usize> {
         cands.iter().find_map(|c| norm.iter().position(|n| n == c))
     };
-    if let Some(j) = find_center(&["pelvis", "hipcenter", "spinebase", "hips", "hip", "midhip", "waist"]) {
+    if let Some(j) = find_center(&[
+        "pelvis",
+        "hipcenter",
+        "spinebase",
+        "hips",
+        "hip",
+        "midhip",
+        "waist",
+    ]) {
         rm.set(Role::Pelvis, j);
     }
-    if let Some(j) = find_center(&["spineshoulder", "shouldercenter", "spinechest", "chest", "upperchest", "spine2"]) {
+    if let Some(j) = find_center(&[
+        "spineshoulder",
+        "shouldercenter",
+        "spinechest",
+        "chest",
+        "upperchest",
+        "spine2",
+    ]) {
         rm.set(Role::Chest, j);
     }
     if let Some(j) = find_center(&["neck", "neck1"]) {
@@ -398,29 +486,54 @@ fn generic_roles(names: &[String]) -> RoleMap {
     for side in [Side::L, Side::R] {
         let find = |bases: &[&str]| -> Option<usize> {
             bases.iter().find_map(|b| {
-                norm.iter().position(|n| split_side(n).is_some_and(|(nb, s)| nb == *b && s == side))
+                norm.iter()
+                    .position(|n| split_side(n).is_some_and(|(nb, s)| nb == *b && s == side))
             })
         };
         let pick = |l: Role, r: Role| if side == Side::L { l } else { r };
         let has_ankle = find(&["ankle"]).is_some();
         let slots: [(Role, Vec<&str>); 7] = [
-            (pick(Role::LeftHip, Role::RightHip), vec!["upleg", "upperleg", "thigh", "femur", "hip"]),
-            (pick(Role::LeftKnee, Role::RightKnee), vec!["knee", "lowerleg", "shin", "calf", "tibia", "leg"]),
+            (
+                pick(Role::LeftHip, Role::RightHip),
+                vec!["upleg", "upperleg", "thigh", "femur", "hip"],
+            ),
+            (
+                pick(Role::LeftKnee, Role::RightKnee),
+                vec!["knee", "lowerleg", "shin", "calf", "tibia", "leg"],
+            ),
             (
                 pick(Role::LeftAnkle, Role::RightAnkle),
-                if has_ankle { vec!["ankle"] } else { vec!["foot"] },
+                if has_ankle {
+                    vec!["ankle"]
+                } else {
+                    vec!["foot"]
+                },
             ),
             (
                 pick(Role::LeftToe, Role::RightToe),
                 if has_ankle {
-                    vec!["foot", "toebase", "toe", "toes", "ball", "bigtoe", "footindex"]
+                    vec![
+                        "foot",
+                        "toebase",
+                        "toe",
+                        "toes",
+                        "ball",
+                        "bigtoe",
+                        "footindex",
+                    ]
                 } else {
                     vec!["toebase", "toe", "toes", "ball", "bigtoe", "footindex"]
                 },
             ),
             (pick(Role::LeftHeel, Role::RightHeel), vec!["heel"]),
-            (pick(Role::LeftShoulder, Role::RightShoulder), vec!["shoulder", "should", "arm", "upperarm"]),
-            (pick(Role::LeftElbow, Role::RightElbow), vec!["elbow", "forearm", "lowerarm"]),
+            (
+                pick(Role::LeftShoulder, Role::RightShoulder),
+                vec!["shoulder", "should", "arm", "upperarm"],
+            ),
+            (
+                pick(Role::LeftElbow, Role::RightElbow),
+                vec!["elbow", "forearm", "lowerarm"],
+            ),
         ];
         for (role, bases) in slots {
             if let Some(j) = find(&bases) {
@@ -475,13 +588,19 @@ pub fn apply_user_map(
         let role = Role::from_name(role_name).ok_or_else(|| {
             format!(
                 "unknown role '{role_name}' in joint map (roles: {})",
-                Role::ALL.iter().map(|r| r.name()).collect::<Vec<_>>().join(", ")
+                Role::ALL
+                    .iter()
+                    .map(|r| r.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             )
         })?;
         let j = names
             .iter()
             .position(|n| n == joint || normalize(n) == normalize(joint))
-            .ok_or_else(|| format!("joint map names '{joint}' for {role_name}, but the take has no such joint"))?;
+            .ok_or_else(|| {
+                format!("joint map names '{joint}' for {role_name}, but the take has no such joint")
+            })?;
         rm.set(role, j);
     }
     Ok(())
@@ -497,7 +616,15 @@ mod tests {
 
     #[test]
     fn aliases_normalize_to_one_joint() {
-        for n in ["FootL", "Foot_L", "LeftFoot", "FOOT_LEFT", "Foot Left", "mixamorig:LeftFoot", "foot.left"] {
+        for n in [
+            "FootL",
+            "Foot_L",
+            "LeftFoot",
+            "FOOT_LEFT",
+            "Foot Left",
+            "mixamorig:LeftFoot",
+            "foot.left",
+        ] {
             let norm = normalize(n);
             let (base, side) = split_side(&norm).unwrap();
             assert_eq!((base, side), ("foot", Side::L), "{n}");
@@ -512,8 +639,19 @@ mod tests {
         assert_eq!(rm.get(Role::LeftToe), Some(15));
         assert_eq!(rm.get(Role::LeftAnkle), Some(14));
         assert_eq!(rm.get(Role::Pelvis), Some(0));
-        let bvh = names(&["Hips", "LHipJoint", "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase", "RHipJoint",
-            "RightUpLeg", "RightLeg", "RightFoot", "RightToeBase"]);
+        let bvh = names(&[
+            "Hips",
+            "LHipJoint",
+            "LeftUpLeg",
+            "LeftLeg",
+            "LeftFoot",
+            "LeftToeBase",
+            "RHipJoint",
+            "RightUpLeg",
+            "RightLeg",
+            "RightFoot",
+            "RightToeBase",
+        ]);
         let (sk, rm) = resolve_roles(&bvh, None);
         assert_eq!(sk, Skeleton::Cmu);
         assert_eq!(rm.get(Role::LeftHip), Some(2));
@@ -523,7 +661,10 @@ mod tests {
 
     #[test]
     fn generic_names_resolve() {
-        let n = names(&["pelvis", "l_thigh", "l_shin", "l_foot", "l_toes", "r_thigh", "r_shin", "r_foot", "r_toes"]);
+        let n = names(&[
+            "pelvis", "l_thigh", "l_shin", "l_foot", "l_toes", "r_thigh", "r_shin", "r_foot",
+            "r_toes",
+        ]);
         let (sk, rm) = resolve_roles(&n, None);
         assert_eq!(sk, Skeleton::Generic);
         assert_eq!(rm.get(Role::LeftHip), Some(1));
@@ -542,6 +683,8 @@ mod tests {
         apply_user_map(&n, &mut rm, &m).unwrap();
         assert_eq!(rm.get(Role::LeftToe), Some(1));
         m.insert("left_tail".to_string(), "a".to_string());
-        assert!(apply_user_map(&n, &mut rm, &m).unwrap_err().contains("unknown role"));
+        assert!(apply_user_map(&n, &mut rm, &m)
+            .unwrap_err()
+            .contains("unknown role"));
     }
 }

@@ -58,9 +58,15 @@ impl Format {
         }
     }
     pub fn from_name(s: &str) -> Option<Format> {
-        [Format::Csv, Format::UtKinect, Format::KinectV2Stream, Format::Bvh, Format::AzureJson]
-            .into_iter()
-            .find(|f| f.name() == s)
+        [
+            Format::Csv,
+            Format::UtKinect,
+            Format::KinectV2Stream,
+            Format::Bvh,
+            Format::AzureJson,
+        ]
+        .into_iter()
+        .find(|f| f.name() == s)
     }
 }
 
@@ -96,7 +102,9 @@ impl Units {
         }
     }
     pub fn from_name(s: &str) -> Option<Units> {
-        [Units::M, Units::Cm, Units::Mm, Units::Inch, Units::Cmu].into_iter().find(|u| u.name() == s)
+        [Units::M, Units::Cm, Units::Mm, Units::Inch, Units::Cmu]
+            .into_iter()
+            .find(|u| u.name() == s)
     }
 }
 
@@ -226,7 +234,10 @@ impl RawTake {
         self.joint_names.len()
     }
     pub fn n_frames(&self) -> usize {
-        self.positions.len().checked_div(self.n_joints()).unwrap_or(0)
+        self.positions
+            .len()
+            .checked_div(self.n_joints())
+            .unwrap_or(0)
     }
 }
 
@@ -307,7 +318,12 @@ impl Take {
     }
     /// Median frame step over distinct times, in seconds.
     pub fn median_dt(&self) -> f64 {
-        let mut d: Vec<f64> = self.times.windows(2).map(|w| w[1] - w[0]).filter(|d| *d > 0.0).collect();
+        let mut d: Vec<f64> = self
+            .times
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|d| *d > 0.0)
+            .collect();
         geom::median(&mut d).unwrap_or(1.0 / DEFAULT_FPS)
     }
 }
@@ -325,7 +341,12 @@ fn leg_length(raw: &RawTake, roles: &RoleMap) -> Option<f64> {
     let nj = raw.n_joints();
     let mut lens = Vec::new();
     for f in 0..raw.n_frames() {
-        let p = |r: Role| roles.get(r).map(|j| raw.positions[f * nj + j]).filter(|v| geom::is_present(*v));
+        let p = |r: Role| {
+            roles
+                .get(r)
+                .map(|j| raw.positions[f * nj + j])
+                .filter(|v| geom::is_present(*v))
+        };
         for (h, k, a) in [
             (Role::LeftHip, Role::LeftKnee, Role::LeftAnkle),
             (Role::RightHip, Role::RightKnee, Role::RightAnkle),
@@ -376,7 +397,11 @@ fn detect_up(raw: &RawTake, roles: &RoleMap) -> Option<Axis> {
 /// anything between a toddler and a basketball player).
 fn detect_units(leg: f64, allowed: &[Units], hint: Option<Units>) -> Units {
     let score = |u: Units| (leg * u.metres() / 0.8).ln().abs();
-    let best = allowed.iter().copied().min_by(|a, b| score(*a).total_cmp(&score(*b))).unwrap_or(Units::M);
+    let best = allowed
+        .iter()
+        .copied()
+        .min_by(|a, b| score(*a).total_cmp(&score(*b)))
+        .unwrap_or(Units::M);
     match hint {
         // A format's own unit wins unless it gives an impossible body (legs under 20 cm or over 2 m).
         Some(h) if (0.2..2.0).contains(&(leg * h.metres())) => h,
@@ -412,10 +437,18 @@ impl RawTake {
             joints::apply_user_map(&self.joint_names, &mut roles, m)
                 .map_err(|e| Error::content(at(None, 0), e))?;
         }
-        let missing: Vec<&str> =
-            Role::REQUIRED.iter().filter(|r| roles.get(**r).is_none()).map(|r| r.name()).collect();
+        let missing: Vec<&str> = Role::REQUIRED
+            .iter()
+            .filter(|r| roles.get(**r).is_none())
+            .map(|r| r.name())
+            .collect();
         if !missing.is_empty() {
-            let shown: Vec<&str> = self.joint_names.iter().take(12).map(String::as_str).collect();
+            let shown: Vec<&str> = self
+                .joint_names
+                .iter()
+                .take(12)
+                .map(String::as_str)
+                .collect();
             return Err(Error::content(
                 at(None, 0),
                 format!(
@@ -445,20 +478,38 @@ impl RawTake {
             if p.iter().any(|v| v.is_infinite()) {
                 let f = i / nj;
                 return Err(Error::BadValue {
-                    at: at(Some(f), self.lines.get(f).copied().unwrap_or(0)).with_column(self.joint_names[i % nj].clone()),
+                    at: at(Some(f), self.lines.get(f).copied().unwrap_or(0))
+                        .with_column(self.joint_names[i % nj].clone()),
                     message: "infinite coordinate".into(),
                 });
             }
         }
-        let foot_tracked = [Role::LeftToe, Role::RightToe, Role::LeftAnkle, Role::RightAnkle].iter().any(|r| {
+        let foot_tracked = [
+            Role::LeftToe,
+            Role::RightToe,
+            Role::LeftAnkle,
+            Role::RightAnkle,
+        ]
+        .iter()
+        .any(|r| {
             let j = roles.get(*r).unwrap_or(0);
             (0..nf).any(|f| tracking[f * nj + j] != Tracking::Missing)
         });
         if !foot_tracked {
-            return Err(Error::content(at(None, 0), "no frame has a tracked foot or ankle joint (all missing, zero or NaN)"));
+            return Err(Error::content(
+                at(None, 0),
+                "no frame has a tracked foot or ankle joint (all missing, zero or NaN)",
+            ));
         }
-        let raw_view = RawTake { positions, tracking, ..self };
-        let up = opts.up.or_else(|| detect_up(&raw_view, &roles)).unwrap_or(Axis::PosY);
+        let raw_view = RawTake {
+            positions,
+            tracking,
+            ..self
+        };
+        let up = opts
+            .up
+            .or_else(|| detect_up(&raw_view, &roles))
+            .unwrap_or(Axis::PosY);
         let units = match opts.units {
             Some(u) => u,
             None => match leg_length(&raw_view, &roles) {
@@ -466,8 +517,19 @@ impl RawTake {
                 None => raw_view.units_hint.unwrap_or(Units::M),
             },
         };
-        let RawTake { format, joint_names, times, frame_ids, positions, tracking, lines, floor, metadata, native_fps, .. } =
-            raw_view;
+        let RawTake {
+            format,
+            joint_names,
+            times,
+            frame_ids,
+            positions,
+            tracking,
+            lines,
+            floor,
+            metadata,
+            native_fps,
+            ..
+        } = raw_view;
         let r = up.to_y_up();
         let s = units.metres();
         let mut positions = positions;
@@ -488,34 +550,50 @@ impl RawTake {
         }
         // Clock.
         let (times, time_source) = match (opts.fps, times, frame_ids) {
-            (Some(fps), _, Some(ids)) => (ids.iter().map(|i| i / fps).collect::<Vec<_>>(), TimeSource::FrameIds { fps }),
-            (Some(fps), _, None) => ((0..nf).map(|i| i as f64 / fps).collect(), TimeSource::Fps { fps }),
+            (Some(fps), _, Some(ids)) => (
+                ids.iter().map(|i| i / fps).collect::<Vec<_>>(),
+                TimeSource::FrameIds { fps },
+            ),
+            (Some(fps), _, None) => (
+                (0..nf).map(|i| i as f64 / fps).collect(),
+                TimeSource::Fps { fps },
+            ),
             (None, Some(t), _) => (t, TimeSource::File),
-            (None, None, Some(ids)) => {
-                (ids.iter().map(|i| i / DEFAULT_FPS).collect(), TimeSource::FrameIds { fps: DEFAULT_FPS })
-            }
+            (None, None, Some(ids)) => (
+                ids.iter().map(|i| i / DEFAULT_FPS).collect(),
+                TimeSource::FrameIds { fps: DEFAULT_FPS },
+            ),
             (None, None, None) => {
                 let fps = native_fps.unwrap_or(DEFAULT_FPS);
-                ((0..nf).map(|i| i as f64 / fps).collect(), TimeSource::Fps { fps })
+                (
+                    (0..nf).map(|i| i as f64 / fps).collect(),
+                    TimeSource::Fps { fps },
+                )
             }
         };
         if let Some(fps) = opts.fps {
             if !(fps.is_finite() && fps > 0.0) {
-                return Err(Error::InvalidArgument(format!("--fps must be a positive number, got {fps}")));
+                return Err(Error::InvalidArgument(format!(
+                    "--fps must be a positive number, got {fps}"
+                )));
             }
         }
         let t0 = times[0];
         let mut times: Vec<f64> = times.iter().map(|t| t - t0).collect();
         for f in 0..nf {
             if !times[f].is_finite() {
-                return Err(Error::BadValue { at: at(Some(f), lines.get(f).copied().unwrap_or(0)), message: "time is not a finite number".into() });
+                return Err(Error::BadValue {
+                    at: at(Some(f), lines.get(f).copied().unwrap_or(0)),
+                    message: "time is not a finite number".into(),
+                });
             }
             if f > 0 && times[f] < times[f - 1] {
                 return Err(Error::BadValue {
                     at: at(Some(f), lines.get(f).copied().unwrap_or(0)),
                     message: format!(
                         "time goes backwards ({:.4} s after {:.4} s); frames must be in time order",
-                        times[f], times[f - 1]
+                        times[f],
+                        times[f - 1]
                     ),
                 });
             }
@@ -537,14 +615,20 @@ impl RawTake {
             let p0 = geom::scale(pl.normal, -pl.d);
             let n = geom::normalize(apply(&r, 1.0, pl.normal));
             let p0c = apply(&r, s, p0);
-            Plane { normal: n, d: -geom::dot(n, p0c) }
+            Plane {
+                normal: n,
+                d: -geom::dot(n, p0c),
+            }
         });
         // Derive a pelvis from the hips when the skeleton has none (gait lab marker sets).
         let mut joint_names = joint_names;
         let mut positions = positions;
         let mut tracking = tracking;
         if roles.get(Role::Pelvis).is_none() {
-            let (lh, rh) = (roles.get(Role::LeftHip).unwrap_or(0), roles.get(Role::RightHip).unwrap_or(0));
+            let (lh, rh) = (
+                roles.get(Role::LeftHip).unwrap_or(0),
+                roles.get(Role::RightHip).unwrap_or(0),
+            );
             let mut np = Vec::with_capacity(nf * (nj + 1));
             let mut nt = Vec::with_capacity(nf * (nj + 1));
             for f in 0..nf {
@@ -552,11 +636,15 @@ impl RawTake {
                 nt.extend_from_slice(&tracking[f * nj..(f + 1) * nj]);
                 let (a, b) = (positions[f * nj + lh], positions[f * nj + rh]);
                 np.push(geom::scale(geom::add(a, b), 0.5));
-                nt.push(if tracking[f * nj + lh] == Tracking::Missing || tracking[f * nj + rh] == Tracking::Missing {
-                    Tracking::Missing
-                } else {
-                    Tracking::Inferred
-                });
+                nt.push(
+                    if tracking[f * nj + lh] == Tracking::Missing
+                        || tracking[f * nj + rh] == Tracking::Missing
+                    {
+                        Tracking::Missing
+                    } else {
+                        Tracking::Inferred
+                    },
+                );
             }
             positions = np;
             tracking = nt;
@@ -584,7 +672,10 @@ impl RawTake {
 
 /// Guess the format from the extension, then from the first bytes.
 pub fn sniff_format(path: &Path, bytes: &[u8]) -> Result<Format> {
-    let ext = path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase())
+        .unwrap_or_default();
     match ext.as_str() {
         "bvh" => return Ok(Format::Bvh),
         "json" => return Ok(Format::AzureJson),
@@ -606,7 +697,10 @@ pub fn sniff_format(path: &Path, bytes: &[u8]) -> Result<Format> {
     if let Some(f) = text::sniff(bytes) {
         return Ok(f);
     }
-    if t.lines().next().is_some_and(|l| l.contains(',') && l.chars().any(|c| c.is_ascii_alphabetic())) {
+    if t.lines()
+        .next()
+        .is_some_and(|l| l.contains(',') && l.chars().any(|c| c.is_ascii_alphabetic()))
+    {
         return Ok(Format::Csv);
     }
     Err(Error::UnknownFormat {

@@ -15,11 +15,14 @@ const V2_FIELDS: usize = 2 + 25 * 8;
 
 fn lines(bytes: &[u8]) -> impl Iterator<Item = (usize, &str)> {
     // Lossy: a non-UTF-8 byte becomes U+FFFD and then fails as "not a number" with its line.
-    bytes.split(|b| *b == b'\n').enumerate().filter_map(|(i, l)| {
-        let s = std::str::from_utf8(l).unwrap_or("\u{FFFD}");
-        let t = s.trim();
-        (!t.is_empty() && !t.starts_with('#')).then_some((i + 1, t))
-    })
+    bytes
+        .split(|b| *b == b'\n')
+        .enumerate()
+        .filter_map(|(i, l)| {
+            let s = std::str::from_utf8(l).unwrap_or("\u{FFFD}");
+            let t = s.trim();
+            (!t.is_empty() && !t.starts_with('#')).then_some((i + 1, t))
+        })
 }
 
 /// Which text layout, from the field counts of the first lines.
@@ -48,7 +51,10 @@ pub fn sniff(bytes: &[u8]) -> Option<Format> {
 
 fn num(tok: &str, line: usize, field: usize) -> Result<f64> {
     tok.parse::<f64>().map_err(|_| {
-        Error::format(Location::line(line).with_column(format!("field {}", field + 1)), format!("not a number: '{tok}'"))
+        Error::format(
+            Location::line(line).with_column(format!("field {}", field + 1)),
+            format!("not a number: '{tok}'"),
+        )
     })
 }
 
@@ -60,7 +66,10 @@ pub fn parse(bytes: &[u8], format: Format) -> Result<RawTake> {
 }
 
 fn parse_ut(bytes: &[u8]) -> Result<RawTake> {
-    let mut raw = RawTake::new(Format::UtKinect, KINECT_V1_JOINTS.iter().map(|s| s.to_string()).collect());
+    let mut raw = RawTake::new(
+        Format::UtKinect,
+        KINECT_V1_JOINTS.iter().map(|s| s.to_string()).collect(),
+    );
     let mut ids = Vec::new();
     for (line, l) in lines(bytes) {
         let toks: Vec<&str> = l.split_whitespace().collect();
@@ -70,10 +79,15 @@ fn parse_ut(bytes: &[u8]) -> Result<RawTake> {
                 format!("{} fields where the UTKinect layout has {UT_FIELDS} (frame id + 20 joints x 3)", toks.len()),
             ));
         }
-        let vals = toks.iter().enumerate().map(|(i, t)| num(t, line, i)).collect::<Result<Vec<_>>>()?;
+        let vals = toks
+            .iter()
+            .enumerate()
+            .map(|(i, t)| num(t, line, i))
+            .collect::<Result<Vec<_>>>()?;
         ids.push(vals[0]);
         for j in 0..20 {
-            raw.positions.push([vals[1 + 3 * j], vals[2 + 3 * j], vals[3 + 3 * j]]);
+            raw.positions
+                .push([vals[1 + 3 * j], vals[2 + 3 * j], vals[3 + 3 * j]]);
             raw.tracking.push(Tracking::Tracked);
         }
         raw.lines.push(line);
@@ -87,7 +101,10 @@ fn parse_ut(bytes: &[u8]) -> Result<RawTake> {
 }
 
 fn parse_v2(bytes: &[u8]) -> Result<RawTake> {
-    let mut raw = RawTake::new(Format::KinectV2Stream, KINECT_V2_JOINTS.iter().map(|s| s.to_string()).collect());
+    let mut raw = RawTake::new(
+        Format::KinectV2Stream,
+        KINECT_V2_JOINTS.iter().map(|s| s.to_string()).collect(),
+    );
     let mut times = Vec::new();
     let mut empty = 0usize;
     for (line, l) in lines(bytes) {
@@ -95,12 +112,19 @@ fn parse_v2(bytes: &[u8]) -> Result<RawTake> {
         if toks.len() < 2 {
             return Err(Error::format(
                 Location::line(line),
-                format!("{} fields; a Kinect v2 stream line starts with frame index and time in ms", toks.len()),
+                format!(
+                    "{} fields; a Kinect v2 stream line starts with frame index and time in ms",
+                    toks.len()
+                ),
             ));
         }
         let t = num(toks[1], line, 1)?;
         if toks.len() == V2_FIELDS {
-            let vals = toks.iter().enumerate().map(|(i, t)| num(t, line, i)).collect::<Result<Vec<_>>>()?;
+            let vals = toks
+                .iter()
+                .enumerate()
+                .map(|(i, t)| num(t, line, i))
+                .collect::<Result<Vec<_>>>()?;
             for j in 0..25 {
                 let b = 2 + 8 * j;
                 raw.positions.push([vals[b + 1], vals[b + 2], vals[b + 3]]);
@@ -129,7 +153,8 @@ fn parse_v2(bytes: &[u8]) -> Result<RawTake> {
     }
     raw.times = Some(times);
     raw.units_allowed = vec![super::Units::M];
-    raw.metadata.insert("frames_without_body".into(), empty.to_string());
+    raw.metadata
+        .insert("frames_without_body".into(), empty.to_string());
     Ok(raw)
 }
 
@@ -149,7 +174,10 @@ mod tests {
         assert_eq!(raw.n_frames(), 2);
         assert_eq!(raw.frame_ids.as_deref(), Some(&[12.0, 12.0][..]));
         let bad = format!("{s}\n1 2 3\n");
-        assert!(parse(bad.as_bytes(), Format::UtKinect).unwrap_err().to_string().contains("line 2"));
+        assert!(parse(bad.as_bytes(), Format::UtKinect)
+            .unwrap_err()
+            .to_string()
+            .contains("line 2"));
     }
 
     #[test]

@@ -1,0 +1,188 @@
+//! Model files: versioned, self-describing JSON.
+//!
+//! A model holds everything `detect` needs to reproduce a result: the feature set and its version, the filter
+//! settings, segment clean-up, the threshold baselines, the classifier the model defaults to, and provenance
+//! (which data, under which licences, the metrics it reached and how they were measured). Loading checks the
+//! `format` tag and `version` before anything else, so a model of another version gets a clear message rather
+//! than a serde error about some field.
+
+use crate::classify::{Method, Thresholds};
+use crate::denoise::FilterSettings;
+use crate::error::{Error, Location, Result};
+use crate::features::{FeatureSet, FEATURE_VERSION};
+use crate::segments::SegmentSettings;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+pub const MODEL_FORMAT: &str = "footplant-model";
+pub const MODEL_VERSION: u32 = 1;
+
+/// The model embedded in the binary (used when no `--model` is given); `models/default.json` in the repository,
+/// produced by the command in its `provenance.command`.
+pub const DEFAULT_MODEL_JSON: &str = include_str!("../models/default.json");
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// The exact command that produced the model.
+    pub command: String,
+    /// Data used, one entry per source (folder and number of takes).
+    pub data: Vec<String>,
+    /// Licences of that data.
+    pub licences: Vec<String>,
+    /// Metrics reached, by name (e.g. `train_accuracy_dual`).
+    pub metrics: BTreeMap<String, f64>,
+    /// How the metrics were measured.
+    pub how_measured: String,
+    /// footplant version that trained it.
+    pub footplant_version: String,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Model {
+    pub format: String,
+    pub version: u32,
+    pub feature_set: FeatureSet,
+    pub feature_version: u32,
+    pub filter: FilterSettings,
+    pub segments: SegmentSettings,
+    /// The classifier `detect` uses when `--method` is absent.
+    pub default_method: Method,
+    pub thresholds: Thresholds,
+    pub provenance: Provenance,
+}
+
+impl Default for Model {
+    fn default() -> Self {
+        Model {
+            format: MODEL_FORMAT.into(),
+            version: MODEL_VERSION,
+            feature_set: FeatureSet::Extended,
+            feature_version: FEATURE_VERSION,
+            filter: FilterSettings::default(),
+            segments: SegmentSettings::default(),
+            default_method: Method::Dual,
+            thresholds: Thresholds::default(),
+            provenance: Provenance::default(),
+        }
+    }
+}
+
+impl Model {
+    /// Parse and validate model JSON. `origin` names the file in messages.
+    pub fn from_json(text: &str, origin: &str) -> Result<Model> {
+        let at = || Location {
+            path: Some(origin.into()),
+            ..Default::default()
+        };
+        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| Error::Model {
+            at: Location {
+                line: Some(e.line()),
+                ..at()
+            },
+            message: format!("not a valid model file (corrupt or truncated JSON: {e})"),
+        })?;
+        let fmt = v.get("format").and_then(|f| f.as_str());
+        if fmt != Some(MODEL_FORMAT) {
+            return Err(Error::Model {
+                at: at(),
+                message: format!(
+                    "not a footplant model (format tag {fmt:?}, expected \"{MODEL_FORMAT}\")"
+                ),
+            });
+        }
+        match v.get("version").and_then(|x| x.as_u64()) {
+            Some(ver) if ver == MODEL_VERSION as u64 => {}
+            Some(ver) => {
+                return Err(Error::Model {
+                    at: at(),
+                    message: format!("model file version {ver}; this footplant (v{}) reads version {MODEL_VERSION}: retrain it with `footplant train`", env!("CARGO_PKG_VERSION")),
+                })
+            }
+            None => return Err(Error::Model { at: at(), message: "model file has no version".into() }),
+        }
+        let m: Model = serde_json::from_value(v).map_err(|e| Error::Model {
+            at: at(),
+            message: format!("model file is incomplete or has wrong fields: {e}"),
+        })?;
+        if m.feature_version != FEATURE_VERSION {
+            return Err(Error::Model {
+                at: at(),
+                message: format!("model uses feature definitions v{}, this footplant computes v{FEATURE_VERSION}; retrain it", m.feature_version),
+            });
+        }
+        let t = &m.thresholds;
+        if ![
+            t.height_m,
+            t.speed_mps,
+            t.dual_height_m,
+            t.dual_speed_mps,
+            m.segments.min_plant_s,
+            m.segments.max_gap_s,
+            m.filter.inferred_weight,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+        {
+            return Err(Error::Model {
+                at: at(),
+                message: "model has non-finite settings".into(),
+            });
+        }
+        Ok(m)
+    }
+
+    pub fn load(path: &Path) -> Result<Model> {
+        let text = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let text = String::from_utf8(text).map_err(|_| Error::Model {
+            at: Location {
+                path: Some(path.into()),
+                ..Default::default()
+            },
+            message: "not a valid model file (not UTF-8 text)".into(),
+        })?;
+        Model::from_json(&text, &path.display().to_string())
+    }
+
+    pub fn embedded() -> Model {
+        // The embedded JSON is checked by a unit test and by build-time CI; a failure here is a build defect.
+        Model::from_json(DEFAULT_MODEL_JSON, "<embedded default model>").unwrap_or_default()
+    }
+
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default() + "\n"
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn embedded_model_loads() {
+        let m = Model::from_json(DEFAULT_MODEL_JSON, "embedded").unwrap();
+        assert_eq!(m.version, MODEL_VERSION);
+        assert!(!m.provenance.command.is_empty());
+    }
+
+    #[test]
+    fn round_trip_and_refusals() {
+        let m = Model::default();
+        let j = m.to_json();
+        assert_eq!(Model::from_json(&j, "x").unwrap(), m);
+        let v2 = j.replace("\"version\": 1", "\"version\": 2");
+        assert!(Model::from_json(&v2, "x")
+            .unwrap_err()
+            .to_string()
+            .contains("version 2"));
+        let trunc = &j[..j.len() / 2];
+        assert!(Model::from_json(trunc, "x")
+            .unwrap_err()
+            .to_string()
+            .contains("corrupt or truncated"));
+        assert!(Model::from_json("{\"a\":1}", "x")
+            .unwrap_err()
+            .to_string()
+            .contains("not a footplant model"));
+    }
+}

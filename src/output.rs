@@ -1,0 +1,141 @@
+//! Writers. Every file is written to a temporary name beside its target and renamed into place when complete,
+//! so a failure never leaves a half-written output; the temporary file is removed on error.
+
+use crate::error::{Error, Result};
+use crate::geom::{self, Vec3};
+use crate::pipeline::Detection;
+use crate::take::{Format, Take};
+use std::io::Write;
+use std::path::Path;
+
+/// Write `contents` to `path` atomically.
+pub fn write_atomic(path: &Path, contents: &[u8]) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_else(|| "out".into());
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let res = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(contents)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if let Err(e) = res {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::io(path, e));
+    }
+    Ok(())
+}
+
+/// The detect CSV contract: `frame,time,left,right,left_p,right_p`, one row per input frame in input order;
+/// `frame` is the 0-based input row, `time` seconds from the first frame.
+pub fn detection_csv(take: &Take, det: &Detection) -> String {
+    let mut s = String::with_capacity(take.n_frames() * 40 + 64);
+    s.push_str("frame,time,left,right,left_p,right_p\n");
+    for f in 0..take.n_frames() {
+        use std::fmt::Write as _;
+        let _ = writeln!(
+            s,
+            "{},{:.6},{},{},{:.4},{:.4}",
+            f,
+            take.times[f],
+            det.labels[0][f] as u8,
+            det.labels[1][f] as u8,
+            det.probs[0][f],
+            det.probs[1][f]
+        );
+    }
+    s
+}
+
+/// Segments as JSON.
+pub fn segments_json(take: &Take, det: &Detection) -> String {
+    let v = serde_json::json!({
+        "take": take.path.as_ref().map(|p| p.display().to_string()),
+        "frames": take.n_frames(),
+        "method": det.method.name(),
+        "filter": det.filter.kind.name(),
+        "min_plant_s": det.segment_settings.min_plant_s,
+        "max_gap_s": det.segment_settings.max_gap_s,
+        "left": det.segments[0],
+        "right": det.segments[1],
+    });
+    serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
+}
+
+fn fmt_num(v: f64) -> String {
+    // Enough digits for millimetres in metres and for micrometres in millimetres; trailing zeros trimmed.
+    let s = format!("{v:.6}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
+/// Positions per frame (frame-major) written in the take's own layout. For a CSV input, the input's columns,
+/// names and order with the joint coordinates replaced (in the file's units and axes; other columns and
+/// missing joints copied as they were). For other inputs, `frame,time,<Joint>X,<Joint>Y,<Joint>Z,...` in
+/// metres, y up, empty cells for missing joints.
+pub fn positions_csv(take: &Take, original: &[u8], positions: &[Vec3]) -> Result<String> {
+    let nj = take.n_joints();
+    if take.format == Format::Csv {
+        let recs = crate::take::csv::records(original)?;
+        let header = &recs[0].1;
+        let (lay, ..) = crate::take::csv::layout(header)?;
+        let mut w = ::csv::WriterBuilder::new()
+            .flexible(true)
+            .from_writer(Vec::new());
+        let io = |e: ::csv::Error| Error::InvalidArgument(format!("writing CSV: {e}"));
+        w.write_record(header).map_err(io)?;
+        for (f, (_, row)) in recs.iter().skip(1).enumerate() {
+            let mut row = row.clone();
+            for (j, cols) in lay.joint_columns.iter().enumerate() {
+                let p = positions[f * nj + j];
+                if geom::is_present(p)
+                    && take.tracking[f * nj + j] != crate::take::Tracking::Missing
+                {
+                    let q = take.to_file_space(p);
+                    for k in 0..3 {
+                        row[cols[k]] = fmt_num(q[k]);
+                    }
+                }
+            }
+            w.write_record(&row).map_err(io)?;
+        }
+        let bytes = w
+            .into_inner()
+            .map_err(|e| Error::InvalidArgument(format!("writing CSV: {e}")))?;
+        return Ok(String::from_utf8_lossy(&bytes).into_owned());
+    }
+    let mut s = String::from("frame,time");
+    for n in &take.joint_names {
+        let n = n.replace([',', '"'], "_");
+        s.push_str(&format!(",{n}X,{n}Y,{n}Z"));
+    }
+    s.push('\n');
+    for f in 0..take.n_frames() {
+        s.push_str(&format!("{f},{:.6}", take.times[f]));
+        for j in 0..nj {
+            let p = positions[f * nj + j];
+            if geom::is_present(p) && take.tracking[f * nj + j] != crate::take::Tracking::Missing {
+                s.push_str(&format!(
+                    ",{},{},{}",
+                    fmt_num(p[0]),
+                    fmt_num(p[1]),
+                    fmt_num(p[2])
+                ));
+            } else {
+                s.push_str(",,,");
+            }
+        }
+        s.push('\n');
+    }
+    Ok(s)
+}

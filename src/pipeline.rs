@@ -1,0 +1,167 @@
+//! The whole detection: take -> samples -> filter -> fill gaps -> ground -> features -> classifier ->
+//! clean-up -> per-frame labels, probabilities and segments.
+
+use crate::classify::{self, Method};
+use crate::denoise::{self, FilterKind, FilterSettings};
+use crate::error::{Error, Location, Result};
+use crate::features::{self, FeatureSet, Features};
+use crate::geom::Vec3;
+use crate::ground::{self, Ground, GroundInput};
+use crate::model::Model;
+use crate::sampling::{self, Samples};
+use crate::segments::{self, SegmentSettings, Span};
+use crate::take::Take;
+use serde::Serialize;
+
+/// Everything computed from a take before classification.
+#[derive(Clone, Debug)]
+pub struct Analysis {
+    pub samples: Samples,
+    /// Filtered positions, sample-major, with missing values filled by interpolation.
+    pub filtered: Vec<Vec3>,
+    /// How many joint values were filled.
+    pub filled: usize,
+    pub ground: Ground,
+    /// Extended features (the paper's F1-F10 are its first ten columns).
+    pub features: Features,
+}
+
+pub fn analyse(take: &Take, filter: &FilterSettings) -> Result<Analysis> {
+    let samples = Samples::from_take(take);
+    let mut filtered = denoise::denoise(&samples, filter);
+    let filled = sampling::fill_missing(&samples.times, &mut filtered, samples.n_joints);
+    let gi =
+        GroundInput::from_roles(&filtered, samples.n_joints, &take.roles).ok_or_else(|| {
+            Error::content(
+                Location {
+                    path: take.path.clone(),
+                    ..Default::default()
+                },
+                "the take lacks foot roles",
+            )
+        })?;
+    let ground = ground::ground(&gi, take.floor);
+    let features = features::compute(
+        FeatureSet::Extended,
+        &samples.times,
+        &filtered,
+        samples.n_joints,
+        &take.roles,
+        &ground.plane,
+    );
+    Ok(Analysis {
+        samples,
+        filtered,
+        filled,
+        ground,
+        features,
+    })
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct DetectOptions {
+    pub method: Option<Method>,
+    pub filter: Option<FilterKind>,
+    pub segments: Option<SegmentSettings>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Segment {
+    /// Input rows, inclusive.
+    pub start_frame: usize,
+    pub end_frame: usize,
+    pub start_time: f64,
+    pub end_time: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct Detection {
+    pub method: Method,
+    pub filter: FilterSettings,
+    pub segment_settings: SegmentSettings,
+    /// Per input frame, [left, right].
+    pub labels: [Vec<bool>; 2],
+    pub probs: [Vec<f64>; 2],
+    pub segments: [Vec<Segment>; 2],
+    pub ground: Ground,
+    pub analysis: Analysis,
+}
+
+fn frame_segments(labels: &[bool], times: &[f64]) -> Vec<Segment> {
+    segments::spans(labels)
+        .into_iter()
+        .map(|Span { start, end }| Segment {
+            start_frame: start,
+            end_frame: end,
+            start_time: times[start],
+            end_time: times[end],
+        })
+        .collect()
+}
+
+/// Per-sample probabilities of one method for both feet.
+pub fn sample_scores(method: Method, model: &Model, features: &Features) -> Result<[Vec<f64>; 2]> {
+    match method {
+        Method::Height | Method::Velocity | Method::Dual => {
+            let s = |foot| {
+                let (h, v) = classify::baseline_inputs(features, foot);
+                classify::threshold_scores(method, &model.thresholds, &h, &v)
+            };
+            Ok([s(0), s(1)])
+        }
+        Method::Svm | Method::Knn => Err(Error::Model {
+            at: Location::default(),
+            message: format!(
+                "method '{}' needs a trained classifier, which this model does not contain (the SVM and KNN arrive with issue 3); use --method height, velocity or dual",
+                method.name()
+            ),
+        }),
+    }
+}
+
+pub fn detect(take: &Take, model: &Model, opts: &DetectOptions) -> Result<Detection> {
+    let method = opts.method.unwrap_or(model.default_method);
+    let mut filter = model.filter;
+    if let Some(k) = opts.filter {
+        filter.kind = k;
+    }
+    let seg = opts.segments.unwrap_or(model.segments);
+    if !(seg.min_plant_s.is_finite()
+        && seg.min_plant_s >= 0.0
+        && seg.max_gap_s.is_finite()
+        && seg.max_gap_s >= 0.0)
+    {
+        return Err(Error::InvalidArgument(
+            "minimum plant and maximum gap must be non-negative seconds".into(),
+        ));
+    }
+    let analysis = analyse(take, &filter)?;
+    let scores = sample_scores(method, model, &analysis.features)?;
+    let s = &analysis.samples;
+    let mut labels: [Vec<bool>; 2] = Default::default();
+    let mut probs: [Vec<f64>; 2] = Default::default();
+    for foot in 0..2 {
+        let raw: Vec<bool> = scores[foot].iter().map(|p| *p > 0.5).collect();
+        let cleaned = segments::clean(&raw, &s.times, &seg);
+        labels[foot] = s.expand(&cleaned);
+        probs[foot] = s
+            .expand(&scores[foot])
+            .into_iter()
+            .map(|p| p.clamp(0.0, 1.0))
+            .collect();
+    }
+    let segments = [
+        frame_segments(&labels[0], &take.times),
+        frame_segments(&labels[1], &take.times),
+    ];
+    Ok(Detection {
+        method,
+        filter,
+        segment_settings: seg,
+        labels,
+        probs,
+        segments,
+        ground: analysis.ground,
+        analysis,
+    })
+}
