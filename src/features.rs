@@ -86,7 +86,7 @@ impl FeatureSet {
                 .collect(),
         }
     }
-    pub fn len(self) -> usize {
+    pub fn n_features(self) -> usize {
         self.names().len()
     }
 }
@@ -210,7 +210,7 @@ pub fn compute(
         })
         .collect();
 
-    let k = set.len();
+    let k = set.n_features();
     let mut out = [vec![0.0; n * k], vec![0.0; n * k]];
     for (fi, f) in feet.iter().enumerate() {
         let toe_v = speeds(times, &traj(f.toe));

@@ -5,6 +5,10 @@
 //! (F1-F10 and extended) -> [`classify`] (threshold baselines now; the SVM and KNN in issue 3) ->
 //! [`segments`] (plants per foot).
 
+// Numeric code here indexes several parallel arrays (frames x joints x axes, two feet) with one index;
+// iterator chains over zipped slices would hide which array is which.
+#![allow(clippy::needless_range_loop)]
+
 pub mod error;
 pub mod geom;
 pub mod take;

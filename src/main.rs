@@ -3,6 +3,9 @@
 //! Every error is one line on stderr naming the file and the line or frame, and exit status 2; no output file
 //! is left behind (outputs are written to a temporary name and renamed when complete).
 
+// Two feet indexed in parallel arrays; see the note in lib.rs.
+#![allow(clippy::needless_range_loop)]
+
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use footplant::classify::Method;
 use footplant::denoise::FilterKind;
@@ -615,10 +618,8 @@ fn cmd_train(a: TrainArgs) -> Result<()> {
         kind: fk,
         ..Default::default()
     };
-    if !a.labels.is_empty()
-        && !(a.labels.len() == 1 && a.labels[0].is_dir())
-        && a.labels.len() != a.takes.len()
-    {
+    let labels_dir = a.labels.len() == 1 && a.labels[0].is_dir();
+    if !a.labels.is_empty() && !labels_dir && a.labels.len() != a.takes.len() {
         return Err(Error::InvalidArgument(format!(
             "{} label files for {} takes",
             a.labels.len(),

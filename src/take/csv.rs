@@ -81,15 +81,12 @@ fn is_floor(stem: &str) -> bool {
     )
 }
 
+/// What the header says beyond the joints: floor plane columns (x, y, z, w), per-joint state columns, the
+/// time unit.
+pub type HeaderExtras = ([Option<usize>; 4], Vec<Option<usize>>, Option<TimeUnit>);
+
 /// Read the header row into a layout.
-pub fn layout(
-    header: &[String],
-) -> Result<(
-    CsvLayout,
-    [Option<usize>; 4],
-    Vec<Option<usize>>,
-    Option<TimeUnit>,
-)> {
+pub fn layout(header: &[String]) -> Result<(CsvLayout, HeaderExtras)> {
     let mut joints: Vec<JointCols> = Vec::new();
     let mut time: Option<(usize, TimeUnit)> = None;
     let mut floor: [Option<usize>; 4] = [None; 4];
@@ -185,7 +182,7 @@ pub fn layout(
         time_column: time.map(|t| t.0),
     };
     let states = complete.iter().map(|j| j.state).collect();
-    Ok((lay, floor, states, time.map(|t| t.1)))
+    Ok((lay, (floor, states, time.map(|t| t.1))))
 }
 
 fn parse_state(s: &str) -> Option<Tracking> {
@@ -203,12 +200,12 @@ fn parse_state(s: &str) -> Option<Tracking> {
 }
 
 /// Parse a number cell. Empty and `nan` are missing (NaN); anything else that is not a number is an error.
-pub fn parse_cell(s: &str) -> std::result::Result<f64, ()> {
+pub fn parse_cell(s: &str) -> Option<f64> {
     let t = s.trim();
     if t.is_empty() {
-        return Ok(f64::NAN);
+        return Some(f64::NAN);
     }
-    t.parse::<f64>().map_err(|_| ())
+    t.parse::<f64>().ok()
 }
 
 /// Split CSV bytes into records with their 1-based line numbers; blank lines and `#` comments are skipped.
@@ -268,14 +265,14 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
     };
     if header
         .iter()
-        .all(|h| parse_cell(h).is_ok_and(|v| v.is_finite()))
+        .all(|h| parse_cell(h).is_some_and(|v| v.is_finite()))
     {
         return Err(Error::format(
             Location::line(*hline),
             "the first row holds numbers, not column names; a CSV take needs a header such as Timestamp,FootLeftX,FootLeftY,FootLeftZ,...",
         ));
     }
-    let (lay, floor_cols, state_cols, tunit) = layout(header)?;
+    let (lay, (floor_cols, state_cols, tunit)) = layout(header)?;
     if lay.joint_names.is_empty() {
         return Err(Error::format(
             Location::line(*hline),
@@ -303,7 +300,7 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
             ));
         }
         let num = |c: usize| -> Result<f64> {
-            parse_cell(&row[c]).map_err(|_| {
+            parse_cell(&row[c]).ok_or_else(|| {
                 Error::format(
                     Location::line(line).with_column(header[c].trim().to_string()),
                     format!("not a number: '{}'", row[c].trim()),
@@ -392,7 +389,7 @@ mod tests {
 
     #[test]
     fn header_styles() {
-        let (lay, _, states, t) = layout(&h(&[
+        let (lay, (_, states, t)) = layout(&h(&[
             "Timestamp",
             "FootLeftX",
             "FootLeftY",
@@ -416,7 +413,7 @@ mod tests {
 
     #[test]
     fn ucalgary_continuation_columns() {
-        let (lay, _, _, t) = layout(&h(&[
+        let (lay, (_, _, t)) = layout(&h(&[
             "Foot Left X",
             " Y",
             " Z",
