@@ -24,3 +24,6 @@ pub mod output;
 pub mod pipeline;
 pub mod sampling;
 pub mod segments;
+
+#[cfg(feature = "python")]
+mod python;

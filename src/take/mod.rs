@@ -523,7 +523,7 @@ impl RawTake {
             times,
             frame_ids,
             positions,
-            tracking,
+            mut tracking,
             lines,
             floor,
             metadata,
@@ -548,6 +548,8 @@ impl RawTake {
                 }
             }
         }
+        let mut metadata = metadata;
+        mask_calibration_first_frame(&mut positions, &mut tracking, nj, &mut metadata);
         // Clock.
         let (times, time_source) = match (opts.fps, times, frame_ids) {
             (Some(fps), _, Some(ids)) => (
@@ -666,6 +668,40 @@ impl RawTake {
             floor,
             metadata,
         })
+    }
+}
+
+/// A first frame far from the second is a calibration pose, not motion: CMU's BVH conversions add a T-pose as
+/// frame 0, and its jump to frame 1 (arms swing down ~0.5 m in 1/120 s) would read as a huge speed. The rule:
+/// some joint moves more than 25 cm between frames 0 and 1, and more than 10 times the median over the take
+/// of the largest per-step joint motion. The row is kept (outputs keep one row per input frame) with every joint
+/// marked missing, so later stages fill it from frame 1.
+fn mask_calibration_first_frame(
+    positions: &mut [Vec3],
+    tracking: &mut [Tracking],
+    nj: usize,
+    meta: &mut BTreeMap<String, String>,
+) {
+    let nf = positions.len() / nj.max(1);
+    if nf < 4 {
+        return;
+    }
+    let step = |f: usize| -> f64 {
+        (0..nj)
+            .map(|j| (positions[f * nj + j], positions[(f + 1) * nj + j]))
+            .filter(|(a, b)| geom::is_present(*a) && geom::is_present(*b))
+            .map(|(a, b)| geom::dist(a, b))
+            .fold(0.0, f64::max)
+    };
+    let first = step(0);
+    let mut rest: Vec<f64> = (1..nf - 1).map(step).collect();
+    let typical = geom::median(&mut rest).unwrap_or(0.0);
+    if first > 0.25 && first > 10.0 * typical {
+        for j in 0..nj {
+            positions[j] = [f64::NAN; 3];
+            tracking[j] = Tracking::Missing;
+        }
+        meta.insert("masked_first_frame".into(), format!("calibration pose: joints jump {first:.2} m to frame 1 (typical step {typical:.3} m)"));
     }
 }
 
