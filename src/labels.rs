@@ -27,6 +27,7 @@ pub fn reference_labels(take: &Take) -> Result<[Vec<bool>; 2]> {
     )?;
     let f = &a.features;
     let mut out: [Vec<bool>; 2] = Default::default();
+    let ends = a.samples.end_times(&take.times);
     for foot in 0..2 {
         let col = |n: &str| f.column(foot, n).unwrap_or_default();
         let (th, ah, ts, as_) = (
@@ -41,9 +42,10 @@ pub fn reference_labels(take: &Take) -> Result<[Vec<bool>; 2]> {
                     || (ah[i] < REF_HEIGHT_M && as_[i] < REF_SPEED_MPS)
             })
             .collect();
-        let c = segments::clean(
+        let c = segments::clean_spans(
             &raw,
             &a.samples.times,
+            &ends,
             &SegmentSettings {
                 min_plant_s: 0.1,
                 max_gap_s: 0.05,

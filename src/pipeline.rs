@@ -63,6 +63,7 @@ pub struct DetectOptions {
     pub method: Option<Method>,
     pub filter: Option<FilterKind>,
     pub segments: Option<SegmentSettings>,
+    pub smoothing: Option<crate::smooth::SmoothingKind>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -100,7 +101,12 @@ fn frame_segments(labels: &[bool], times: &[f64]) -> Vec<Segment> {
 }
 
 /// Per-sample probabilities of one method for both feet.
-pub fn sample_scores(method: Method, model: &Model, features: &Features) -> Result<[Vec<f64>; 2]> {
+pub fn sample_scores(
+    method: Method,
+    model: &Model,
+    features: &Features,
+    times: &[f64],
+) -> Result<[Vec<f64>; 2]> {
     match method {
         Method::Height | Method::Velocity | Method::Dual => {
             let s = |foot| {
@@ -109,6 +115,15 @@ pub fn sample_scores(method: Method, model: &Model, features: &Features) -> Resu
             };
             Ok([s(0), s(1)])
         }
+        Method::Knn if model.knn.is_some() => {
+            let knn = model.knn.as_ref().ok_or_else(|| Error::InvalidArgument("no KNN".into()))?;
+            let p = |foot| knn.predict(&crate::knn::vectors(features, times, foot));
+            Ok([p(0)?, p(1)?])
+        }
+        Method::Svm if model.svm.is_some() => match &model.svm {
+            Some(svm) => svm.predict_feet(model.feature_set, features),
+            None => Err(Error::InvalidArgument("no SVM".into())),
+        },
         Method::Svm | Method::Knn => Err(Error::Model {
             at: Location::default(),
             message: format!(
@@ -135,14 +150,19 @@ pub fn detect(take: &Take, model: &Model, opts: &DetectOptions) -> Result<Detect
             "minimum plant and maximum gap must be non-negative seconds".into(),
         ));
     }
+    let mut smoothing = model.smoothing;
+    if let Some(k) = opts.smoothing {
+        smoothing.kind = k;
+    }
     let analysis = analyse(take, &filter)?;
-    let scores = sample_scores(method, model, &analysis.features)?;
+    let scores = sample_scores(method, model, &analysis.features, &analysis.samples.times)?;
     let s = &analysis.samples;
     let mut labels: [Vec<bool>; 2] = Default::default();
     let mut probs: [Vec<f64>; 2] = Default::default();
+    let ends = s.end_times(&take.times);
     for foot in 0..2 {
-        let raw: Vec<bool> = scores[foot].iter().map(|p| *p > 0.5).collect();
-        let cleaned = segments::clean(&raw, &s.times, &seg);
+        let raw = crate::smooth::decide(&scores[foot], &s.times, &smoothing);
+        let cleaned = segments::clean_spans(&raw, &s.times, &ends, &seg);
         labels[foot] = s.expand(&cleaned);
         probs[foot] = s
             .expand(&scores[foot])

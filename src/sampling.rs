@@ -122,6 +122,15 @@ impl Samples {
         let mut d: Vec<f64> = self.times.windows(2).map(|w| w[1] - w[0]).collect();
         geom::median(&mut d).unwrap_or(1.0 / crate::take::DEFAULT_FPS)
     }
+    /// Time of each sample's last input row (`frame_times` are the take's row times). Equals `times` except
+    /// where rows repeating a pose at later times were merged into the sample.
+    pub fn end_times(&self, frame_times: &[f64]) -> Vec<f64> {
+        let mut ends = self.times.clone();
+        for (&i, &t) in self.frame_to_sample.iter().zip(frame_times) {
+            ends[i] = ends[i].max(t);
+        }
+        ends
+    }
     /// Per-frame values from per-sample values.
     pub fn expand<T: Clone>(&self, per_sample: &[T]) -> Vec<T> {
         self.frame_to_sample

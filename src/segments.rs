@@ -59,19 +59,32 @@ fn median_dt(times: &[f64]) -> f64 {
 
 /// Drop short plants, then fill short gaps. `times` has one entry per label.
 pub fn clean(labels: &[bool], times: &[f64], s: &SegmentSettings) -> Vec<bool> {
-    let dt = median_dt(times);
+    clean_spans(labels, times, times, s)
+}
+
+/// [`clean`] for labels of samples that may each cover several input rows (rows repeating a pose are merged
+/// into one sample, see `sampling`): `starts[i]` / `ends[i]` are the times of sample i's first and last row.
+/// A segment a..=b then lasts ends[b] - starts[a] + dt and a gap between plants ending at a and starting at b
+/// lasts starts[b] - ends[a] - dt, so a pose held (bit for bit) for seconds is not taken for one short sample.
+pub fn clean_spans(
+    labels: &[bool],
+    starts: &[f64],
+    ends: &[f64],
+    s: &SegmentSettings,
+) -> Vec<bool> {
+    let dt = median_dt(starts);
     let mut out = labels.to_vec();
     // A tiny tolerance so a plant of exactly the minimum length (in whole frames) survives float rounding.
     let eps = 1e-6;
     for sp in spans(labels) {
-        if times[sp.end] - times[sp.start] + dt < s.min_plant_s - eps {
+        if ends[sp.end] - starts[sp.start] + dt < s.min_plant_s - eps {
             out[sp.start..=sp.end].iter_mut().for_each(|v| *v = false);
         }
     }
     let kept = spans(&out);
     for w in kept.windows(2) {
         let (a, b) = (w[0].end, w[1].start);
-        if times[b] - times[a] - dt <= s.max_gap_s + eps {
+        if starts[b] - ends[a] - dt <= s.max_gap_s + eps {
             out[a..b].iter_mut().for_each(|v| *v = true);
         }
     }
@@ -107,5 +120,13 @@ mod tests {
         let c2 = clean(&l, &t, &s2);
         // Every gap is one sample (0.1 s): all filled.
         assert_eq!(spans(&c2), vec![Span { start: 0, end: 11 }]);
+    }
+
+    #[test]
+    fn merged_samples_keep_their_duration() {
+        // One sample standing for 2 s of identical rows is a 2 s plant, not a 1-sample blip.
+        let s = SegmentSettings::default();
+        assert_eq!(clean(&[true], &[0.0], &s), vec![false]);
+        assert_eq!(clean_spans(&[true], &[0.0], &[2.0], &s), vec![true]);
     }
 }

@@ -74,7 +74,12 @@ impl<'a> Tokens<'a> {
     }
 }
 
-/// Parse one JOINT/ROOT body after its name, recursively.
+/// Deepest joint nesting accepted. Real skeletons are under 30 deep (fingers included); the limit keeps a
+/// corrupt or hostile file from overflowing the stack of the recursive parser (an abort, not an error).
+const MAX_DEPTH: usize = 256;
+
+/// Parse one JOINT/ROOT body after its name, recursively. The per-joint work lives in helpers that are not
+/// inlined, so each level of recursion costs little stack even in debug builds.
 fn parse_joint(
     tk: &mut Tokens,
     nodes: &mut Vec<Node>,
@@ -82,7 +87,47 @@ fn parse_joint(
     parent: Option<usize>,
     nch: &mut usize,
 ) -> Result<()> {
-    tk.expect("{")?;
+    let me = parse_joint_head(tk, nodes, name, parent, nch)?;
+    loop {
+        let (t, line) = tk.next("JOINT, End Site or '}'")?;
+        if t.eq_ignore_ascii_case("joint") {
+            let (n, _) = tk.next("joint name")?;
+            parse_joint(tk, nodes, n.to_string(), Some(me), nch)?;
+        } else if t.eq_ignore_ascii_case("end") {
+            parse_end_site(tk, nodes, me, *nch)?;
+        } else if t == "}" {
+            return Ok(());
+        } else {
+            return Err(unexpected(t, line));
+        }
+    }
+}
+
+#[inline(never)]
+fn unexpected(t: &str, line: usize) -> Error {
+    Error::format(
+        Location::line(line),
+        format!("expected JOINT, End Site or '}}', found '{t}'"),
+    )
+}
+
+/// `{`, OFFSET and CHANNELS of a joint; pushes the node and returns its index.
+#[inline(never)]
+fn parse_joint_head(
+    tk: &mut Tokens,
+    nodes: &mut Vec<Node>,
+    name: String,
+    parent: Option<usize>,
+    nch: &mut usize,
+) -> Result<usize> {
+    let line = tk.expect("{")?;
+    let depth = std::iter::successors(parent, |p| nodes[*p].parent).count();
+    if depth >= MAX_DEPTH {
+        return Err(Error::format(
+            Location::line(line),
+            format!("joints nested more than {MAX_DEPTH} deep (corrupt hierarchy?)"),
+        ));
+    }
     tk.expect("OFFSET")?;
     let offset = [
         tk.number("OFFSET x")?,
@@ -137,41 +182,30 @@ fn parse_joint(
         }
         *nch += n;
     }
-    loop {
-        let (t, line) = tk.next("JOINT, End Site or '}'")?;
-        match t.to_ascii_lowercase().as_str() {
-            "joint" => {
-                let (n, _) = tk.next("joint name")?;
-                parse_joint(tk, nodes, n.to_string(), Some(me), nch)?;
-            }
-            "end" => {
-                tk.expect("Site")?;
-                tk.expect("{")?;
-                tk.expect("OFFSET")?;
-                let offset = [
-                    tk.number("OFFSET x")?,
-                    tk.number("OFFSET y")?,
-                    tk.number("OFFSET z")?,
-                ];
-                tk.expect("}")?;
-                let name = format!("{}_End", nodes[me].name);
-                nodes.push(Node {
-                    name,
-                    parent: Some(me),
-                    offset,
-                    channels: Vec::new(),
-                    first_channel: *nch,
-                });
-            }
-            "}" => return Ok(()),
-            _ => {
-                return Err(Error::format(
-                    Location::line(line),
-                    format!("expected JOINT, End Site or '}}', found '{t}'"),
-                ))
-            }
-        }
-    }
+    Ok(me)
+}
+
+/// `Site { OFFSET x y z }` after `End`; pushes the end site as `<Parent>_End`.
+#[inline(never)]
+fn parse_end_site(tk: &mut Tokens, nodes: &mut Vec<Node>, parent: usize, nch: usize) -> Result<()> {
+    tk.expect("Site")?;
+    tk.expect("{")?;
+    tk.expect("OFFSET")?;
+    let offset = [
+        tk.number("OFFSET x")?,
+        tk.number("OFFSET y")?,
+        tk.number("OFFSET z")?,
+    ];
+    tk.expect("}")?;
+    let name = format!("{}_End", nodes[parent].name);
+    nodes.push(Node {
+        name,
+        parent: Some(parent),
+        offset,
+        channels: Vec::new(),
+        first_channel: nch,
+    });
+    Ok(())
 }
 
 fn axis_rot(axis: usize, deg: f64) -> Matrix3<f64> {
@@ -407,5 +441,14 @@ mod tests {
             .contains("Frame Time"));
         let bad_count = TWO.replace("CHANNELS 3 Xrotation", "CHANNELS 4 Xrotation");
         assert!(parse(bad_count.as_bytes()).is_err());
+        let deep = format!(
+            "HIERARCHY\nROOT a\n{{\nOFFSET 0 0 0\n{}{}MOTION\nFrames: 1\nFrame Time: 0.1\n\n",
+            "JOINT a\n{\nOFFSET 0 0 0\n".repeat(100_000),
+            "}\n".repeat(100_001)
+        );
+        assert!(parse(deep.as_bytes())
+            .unwrap_err()
+            .to_string()
+            .contains("nested more than"));
     }
 }

@@ -624,7 +624,6 @@ impl RawTake {
         });
         // Derive a pelvis from the hips when the skeleton has none (gait lab marker sets).
         let mut joint_names = joint_names;
-        let mut tracking = tracking;
         if roles.get(Role::Pelvis).is_none() {
             let (lh, rh) = (
                 roles.get(Role::LeftHip).unwrap_or(0),

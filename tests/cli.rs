@@ -1,0 +1,934 @@
+//! The `footplant` binary end to end: a corpus of malformed inputs (each must fail with exit status 2, one
+//! line on stderr naming the file, and no output left behind), the success paths of every subcommand, and,
+//! where `../shared/data` exists, one real file of each layout.
+//!
+//! Every input is written by the test itself into a fresh temporary directory.
+
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const BIN: &str = env!("CARGO_BIN_EXE_footplant");
+
+fn run<I, S>(args: I) -> Output
+where
+    I: IntoIterator<Item = S>,
+    S: AsRef<OsStr>,
+{
+    Command::new(BIN)
+        .args(args)
+        .output()
+        .expect("the footplant binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn assert_ok(o: &Output, what: &str) {
+    assert!(
+        o.status.success(),
+        "{what}: exit {:?}, stderr: {}",
+        o.status.code(),
+        stderr(o)
+    );
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Deterministic xorshift64* stream (no `rand` dependency).
+struct Rng(u64);
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    /// Uniform in [-1, 1).
+    fn sym(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+    fn bytes(&mut self, n: usize) -> Vec<u8> {
+        (0..n).map(|_| (self.next_u64() >> 56) as u8).collect()
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Synthetic takes
+
+const V1: [&str; 20] = [
+    "HipCenter",
+    "Spine",
+    "ShoulderCenter",
+    "Head",
+    "ShoulderLeft",
+    "ElbowLeft",
+    "WristLeft",
+    "HandLeft",
+    "ShoulderRight",
+    "ElbowRight",
+    "WristRight",
+    "HandRight",
+    "HipLeft",
+    "KneeLeft",
+    "AnkleLeft",
+    "FootLeft",
+    "HipRight",
+    "KneeRight",
+    "AnkleRight",
+    "FootRight",
+];
+
+/// Joint positions of a standing adult (metres, Kinect camera space: y up, 2.5 m from the sensor).
+fn rest_pose() -> [[f64; 3]; 20] {
+    [
+        [0.0, 0.95, 2.5],
+        [0.0, 1.15, 2.5],
+        [0.0, 1.45, 2.5],
+        [0.0, 1.65, 2.5],
+        [0.18, 1.42, 2.5],
+        [0.22, 1.15, 2.5],
+        [0.24, 0.92, 2.5],
+        [0.25, 0.85, 2.5],
+        [-0.18, 1.42, 2.5],
+        [-0.22, 1.15, 2.5],
+        [-0.24, 0.92, 2.5],
+        [-0.25, 0.85, 2.5],
+        [0.09, 0.90, 2.5],
+        [0.10, 0.50, 2.5],
+        [0.10, 0.10, 2.5],
+        [0.10, 0.05, 2.4],
+        [-0.09, 0.90, 2.5],
+        [-0.10, 0.50, 2.5],
+        [-0.10, 0.10, 2.5],
+        [-0.10, 0.05, 2.4],
+    ]
+}
+
+const PERIOD: f64 = 30.0;
+
+/// Foot lift (metres) of the left and right foot at frame `f` when walking in place: each foot is up for half
+/// a 1 s cycle, 10 cm at the peak, and flat on the floor for the other half.
+fn lifts(f: usize, phase: f64) -> [f64; 2] {
+    let s = (2.0 * std::f64::consts::PI * f as f64 / PERIOD + phase).sin();
+    [0.10 * s.max(0.0), 0.10 * (-s).max(0.0)]
+}
+
+/// Walking in place at 30 fps with 1 mm of jitter.
+fn walk_frames(frames: usize, phase: f64, seed: u64) -> Vec<[[f64; 3]; 20]> {
+    let mut rng = Rng(seed);
+    (0..frames)
+        .map(|f| {
+            let mut p = rest_pose();
+            let l = lifts(f, phase);
+            for (side, knee, ankle, foot) in [(0, 13, 14, 15), (1, 17, 18, 19)] {
+                p[knee][1] += 0.5 * l[side];
+                p[knee][2] -= 0.5 * l[side];
+                for j in [ankle, foot] {
+                    p[j][1] += l[side];
+                    p[j][2] -= 0.3 * l[side];
+                }
+            }
+            for q in p.iter_mut() {
+                for v in q.iter_mut() {
+                    *v += 0.001 * rng.sym();
+                }
+            }
+            p
+        })
+        .collect()
+}
+
+fn v1_header() -> String {
+    let mut h = String::from("Timestamp");
+    for j in V1 {
+        h.push_str(&format!(",{j}X,{j}Y,{j}Z"));
+    }
+    h
+}
+
+/// Timestamps in ms (Kinect's sensor clock does not start at 0).
+fn stamp(f: usize) -> f64 {
+    5000.0 + f as f64 * 1000.0 / 30.0
+}
+
+fn v1_csv(frames: &[[[f64; 3]; 20]]) -> String {
+    let mut s = v1_header() + "\n";
+    for (f, p) in frames.iter().enumerate() {
+        s.push_str(&format!("{:.3}", stamp(f)));
+        for q in p {
+            s.push_str(&format!(",{:.5},{:.5},{:.5}", q[0], q[1], q[2]));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// A rows-of-cells CSV with the v1 header whose every joint cell is `cell` (Timestamp kept valid).
+fn v1_csv_filled(frames: usize, cell: &str) -> String {
+    let mut s = v1_header() + "\n";
+    for f in 0..frames {
+        s.push_str(&format!("{:.3}", stamp(f)));
+        for _ in 0..60 {
+            s.push(',');
+            s.push_str(cell);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// A small BVH (cm, y up, Mixamo-style leg names) of someone stepping in place: the hips sway and each thigh
+/// swings forward in turn.
+fn small_bvh(frames: usize) -> String {
+    let mut s = String::from(
+        "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n",
+    );
+    for (side, x) in [("Left", 9.0), ("Right", -9.0)] {
+        s.push_str(&format!(
+            "  JOINT {side}UpLeg\n  {{\n    OFFSET {x} -5 0\n    CHANNELS 3 Zrotation Xrotation Yrotation\n    JOINT {side}Leg\n    {{\n      OFFSET 0 -42 0\n      CHANNELS 3 Zrotation Xrotation Yrotation\n      JOINT {side}Foot\n      {{\n        OFFSET 0 -40 0\n        CHANNELS 3 Zrotation Xrotation Yrotation\n        JOINT {side}ToeBase\n        {{\n          OFFSET 0 -5 12\n          CHANNELS 3 Zrotation Xrotation Yrotation\n          End Site\n          {{\n            OFFSET 0 0 5\n          }}\n        }}\n      }}\n    }}\n  }}\n"
+        ));
+    }
+    s.push_str(&format!(
+        "}}\nMOTION\nFrames: {frames}\nFrame Time: 0.0333333\n"
+    ));
+    for f in 0..frames {
+        let t = 2.0 * std::f64::consts::PI * f as f64 / PERIOD;
+        let (l, r) = (-25.0 * t.sin().max(0.0), -25.0 * (-t.sin()).max(0.0));
+        // Hips: 6 values; then per leg joint (UpLeg, Leg, Foot, ToeBase) Z X Y rotations, left leg first.
+        s.push_str(&format!(
+            "{:.3} 92 0 0 0 0  0 {l:.3} 0  0 {:.3} 0  0 0 0  0 0 0  0 {r:.3} 0  0 {:.3} 0  0 0 0  0 0 0\n",
+            2.0 * t.sin(),
+            -l,
+            -r
+        ));
+    }
+    s
+}
+
+/// A fresh temporary directory with an empty `out/` inside for outputs.
+fn workdir() -> (tempfile::TempDir, PathBuf) {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    (d, out)
+}
+
+fn write(dir: &Path, name: &str, contents: impl AsRef<[u8]>) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, contents).unwrap();
+    p
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Failure contract
+
+/// `footplant detect INPUT -o out/OUT.csv [extra]` must exit 2 with one stderr line that mentions `mention`
+/// (the offending file's name), and leave the output directory empty (no OUT.csv, no temporary file).
+fn assert_rejected(input: &Path, out_dir: &Path, extra: &[&str], mention: &str) -> String {
+    let out = out_dir.join("OUT.csv");
+    let mut args: Vec<&OsStr> = vec![OsStr::new("detect"), input.as_os_str(), OsStr::new("-o")];
+    args.push(out.as_os_str());
+    args.extend(extra.iter().map(OsStr::new));
+    let o = run(&args);
+    let err = stderr(&o);
+    let what = input.file_name().unwrap().to_string_lossy();
+    assert_eq!(o.status.code(), Some(2), "{what}: stderr: {err}");
+    let t = err.trim();
+    assert!(!t.is_empty(), "{what}: empty stderr");
+    assert_eq!(t.lines().count(), 1, "{what}: not one line: {err}");
+    assert!(
+        t.contains(mention),
+        "{what}: the message does not name {mention}: {t}"
+    );
+    assert!(!t.contains("panicked"), "{what}: {t}");
+    assert!(!out.exists(), "{what}: OUT.csv was written");
+    assert!(
+        files_in(out_dir).is_empty(),
+        "{what}: files left in the output directory: {:?}",
+        files_in(out_dir)
+    );
+    assert!(o.stdout.is_empty(), "{what}: stdout: {:?}", o.stdout);
+    t.to_string()
+}
+
+fn reject_take(name: &str, contents: impl AsRef<[u8]>) -> String {
+    let (d, out) = workdir();
+    let p = write(d.path(), name, contents);
+    assert_rejected(&p, &out, &[], name)
+}
+
+#[test]
+fn rejects_empty_csv() {
+    let e = reject_take("empty.csv", "");
+    assert!(e.contains("empty"), "{e}");
+}
+
+#[test]
+fn rejects_header_only() {
+    let e = reject_take("header_only.csv", v1_header() + "\n");
+    assert!(e.contains("no frames"), "{e}");
+}
+
+#[test]
+fn rejects_ragged_rows() {
+    let mut csv = v1_csv(&walk_frames(10, 0.0, 1));
+    csv.push_str("5500.0,0.1,0.2,2.5\n");
+    let e = reject_take("ragged.csv", csv);
+    // The offending row is the 12th line (header + 10 rows + this one).
+    assert!(e.contains("ragged") && e.contains("line 12"), "{e}");
+}
+
+#[test]
+fn rejects_text_in_number_fields() {
+    let csv = v1_csv(&walk_frames(10, 0.0, 2));
+    let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
+    let mut cells: Vec<&str> = lines[4].split(',').collect();
+    cells[47] = "left-foot"; // FootLeftY
+    lines[4] = cells.join(",");
+    let e = reject_take("text.csv", lines.join("\n") + "\n");
+    assert!(
+        e.contains("left-foot") && e.contains("line 5") && e.contains("FootLeftY"),
+        "{e}"
+    );
+}
+
+#[test]
+fn rejects_nan_everywhere() {
+    let e = reject_take("nan.csv", v1_csv_filled(20, "NaN"));
+    assert!(e.contains("no frame has a tracked foot"), "{e}");
+}
+
+#[test]
+fn rejects_all_joints_zero() {
+    let e = reject_take("zeros.csv", v1_csv_filled(20, "0"));
+    assert!(e.contains("no frame has a tracked foot"), "{e}");
+}
+
+#[test]
+fn rejects_all_joints_untracked() {
+    // Valid coordinates, but a state column says every joint is not tracked.
+    let frames = walk_frames(20, 0.0, 3);
+    let mut s = v1_header();
+    for j in V1 {
+        s.push_str(&format!(",{j}State"));
+    }
+    s.push('\n');
+    for (f, p) in frames.iter().enumerate() {
+        s.push_str(&format!("{:.3}", stamp(f)));
+        for q in p {
+            s.push_str(&format!(",{},{},{}", q[0], q[1], q[2]));
+        }
+        s.push_str(&",NotTracked".repeat(20));
+        s.push('\n');
+    }
+    let e = reject_take("untracked.csv", s);
+    assert!(e.contains("no frame has a tracked foot"), "{e}");
+}
+
+#[test]
+fn rejects_take_without_foot_joints() {
+    let mut s = String::from("Timestamp,HeadX,HeadY,HeadZ\n");
+    for f in 0..30 {
+        s.push_str(&format!("{:.3},0.01,1.65,2.5\n", stamp(f)));
+    }
+    let e = reject_take("head_only.csv", s);
+    assert!(e.contains("left_ankle") && e.contains("--joint-map"), "{e}");
+}
+
+#[test]
+fn rejects_one_frame() {
+    let e = reject_take("one_frame.csv", v1_csv(&walk_frames(1, 0.0, 4)));
+    assert!(e.contains("1 frame"), "{e}");
+}
+
+#[test]
+fn rejects_non_monotonic_times() {
+    let csv = v1_csv(&walk_frames(20, 0.0, 5));
+    let mut lines: Vec<&str> = csv.lines().collect();
+    lines.swap(8, 9);
+    let e = reject_take("backwards.csv", lines.join("\n") + "\n");
+    assert!(e.contains("backwards") && e.contains("line 10"), "{e}");
+}
+
+#[test]
+fn rejects_huge_coordinates() {
+    let e = reject_take("huge.csv", v1_csv_filled(20, "1e30"));
+    assert!(e.contains("implausible"), "{e}");
+    // One absurd joint among plausible ones is caught as well.
+    let csv = v1_csv(&walk_frames(20, 0.0, 6));
+    let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
+    let mut cells: Vec<&str> = lines[3].split(',').collect();
+    cells[1] = "1e30";
+    lines[3] = cells.join(",");
+    let e = reject_take("one_huge.csv", lines.join("\n") + "\n");
+    assert!(e.contains("implausible") && e.contains("line 4"), "{e}");
+}
+
+#[test]
+fn rejects_random_bytes_for_every_extension() {
+    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    for ext in ["bvh", "csv", "txt", "json"] {
+        for k in 0..3 {
+            let n = format!("random{k}.{ext}");
+            reject_take(&n, rng.bytes(256 + 700 * k));
+        }
+    }
+}
+
+#[test]
+fn rejects_truncated_bvh() {
+    let bvh = small_bvh(40);
+    let motion = bvh.find("MOTION").unwrap();
+    // Mid-line inside the frame data: a short frame line.
+    let mid = motion + (bvh.len() - motion) / 2;
+    let e = reject_take("cut_mid_line.bvh", &bvh[..mid]);
+    assert!(
+        e.contains("values on a frame line") || e.contains("truncated"),
+        "{e}"
+    );
+    // At a line boundary: fewer frame lines than "Frames:" says.
+    let cut = bvh[..mid].rfind('\n').unwrap() + 1;
+    let e = reject_take("cut_at_line.bvh", &bvh[..cut]);
+    assert!(e.contains("truncated MOTION"), "{e}");
+    // Inside the MOTION header.
+    let e = reject_take("cut_header.bvh", &bvh[..motion + 12]);
+    assert!(e.contains("MOTION") || e.contains("Frame"), "{e}");
+}
+
+#[test]
+fn rejects_bvh_with_wrong_channel_counts() {
+    let bvh = small_bvh(20);
+    // The CHANNELS line announces fewer names than it lists.
+    let fewer = bvh.replacen("CHANNELS 3 Zrotation", "CHANNELS 2 Zrotation", 1);
+    let e = reject_take("fewer_channels.bvh", fewer);
+    assert!(e.contains("line"), "{e}");
+    // ... or more than it lists.
+    let more = bvh.replacen("CHANNELS 3 Zrotation", "CHANNELS 4 Zrotation", 1);
+    let e = reject_take("more_channels.bvh", more);
+    assert!(e.contains("channel"), "{e}");
+    // Frame lines one value short of the hierarchy's 30 channels.
+    let mut lines: Vec<String> = bvh.lines().map(str::to_string).collect();
+    let last = lines.len() - 1;
+    let cut = lines[last].rfind(' ').unwrap();
+    lines[last].truncate(cut);
+    let e = reject_take("short_frame.bvh", lines.join("\n") + "\n");
+    assert!(e.contains("29 values") && e.contains("30 channels"), "{e}");
+}
+
+#[test]
+fn rejects_bvh_without_motion() {
+    let bvh = small_bvh(20);
+    let e = reject_take("no_motion.bvh", &bvh[..bvh.find("MOTION").unwrap()]);
+    assert!(e.contains("MOTION"), "{e}");
+}
+
+#[test]
+fn rejects_absurdly_nested_bvh() {
+    // Regression: the recursive hierarchy parser used to overflow the stack (abort) on deep nesting.
+    let deep = format!(
+        "HIERARCHY\nROOT a\n{{\nOFFSET 0 0 0\n{}{}MOTION\nFrames: 1\nFrame Time: 0.1\n0\n",
+        "JOINT a\n{\nOFFSET 0 0 0\n".repeat(50_000),
+        "}\n".repeat(50_001)
+    );
+    let e = reject_take("deep.bvh", deep);
+    assert!(e.contains("nested"), "{e}");
+}
+
+#[test]
+fn rejects_broken_json() {
+    let e = reject_take(
+        "broken.json",
+        r#"{"frames": [{"timestamp_usec": 0, "bodies": [{"body_id": 1, "joint_positions": [[1, 2"#,
+    );
+    assert!(e.contains("JSON"), "{e}");
+    let e = reject_take("not_azure.json", r#"{"frames": 3}"#);
+    assert!(e.contains("frames"), "{e}");
+}
+
+#[test]
+fn rejects_unknown_extension() {
+    let e = reject_take(
+        "garbage.xyz",
+        b"\x00\x01 this is not a take \xff\xfe\n1 2 3\n",
+    );
+    assert!(e.contains("unknown take format"), "{e}");
+}
+
+#[test]
+fn rejects_corrupt_models() {
+    let (d, out) = workdir();
+    let take = write(d.path(), "walk.csv", v1_csv(&walk_frames(60, 0.0, 7)));
+    let model = footplant::model::DEFAULT_MODEL_JSON;
+    let trunc = write(d.path(), "truncated_model.json", &model[..model.len() / 2]);
+    let e = assert_rejected(
+        &take,
+        &out,
+        &["--model", trunc.to_str().unwrap()],
+        "truncated_model.json",
+    );
+    assert!(e.contains("corrupt or truncated"), "{e}");
+
+    let mut v: serde_json::Value = serde_json::from_str(model).unwrap();
+    v["version"] = serde_json::json!(99);
+    let v99 = write(d.path(), "model_v99.json", v.to_string());
+    let e = assert_rejected(
+        &take,
+        &out,
+        &["--model", v99.to_str().unwrap()],
+        "model_v99.json",
+    );
+    assert!(e.contains("version 99"), "{e}");
+
+    let other = write(
+        d.path(),
+        "other.json",
+        r#"{"format": "something-else", "version": 1}"#,
+    );
+    let e = assert_rejected(
+        &take,
+        &out,
+        &["--model", other.to_str().unwrap()],
+        "other.json",
+    );
+    assert!(e.contains("not a footplant model"), "{e}");
+}
+
+#[test]
+fn missing_input_file_is_one_line() {
+    let (d, out) = workdir();
+    let e = assert_rejected(&d.path().join("absent.csv"), &out, &[], "absent.csv");
+    assert!(!e.is_empty());
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Success paths
+
+/// Parse a detect CSV: (frame, time, left, right, left_p, right_p) rows after checking the header.
+fn parse_detect_csv(text: &str) -> Vec<(usize, f64, bool, bool, f64, f64)> {
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("frame,time,left,right,left_p,right_p"));
+    lines
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            assert_eq!(c.len(), 6, "row {l}");
+            let b = |s: &str| match s {
+                "0" => false,
+                "1" => true,
+                _ => panic!("label {s}"),
+            };
+            (
+                c[0].parse().unwrap(),
+                c[1].parse().unwrap(),
+                b(c[2]),
+                b(c[3]),
+                c[4].parse().unwrap(),
+                c[5].parse().unwrap(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn detect_writes_the_contract_csv() {
+    let (d, out) = workdir();
+    let n = 60;
+    let input = write(d.path(), "walk.csv", v1_csv(&walk_frames(n, 0.0, 8)));
+    let o_path = out.join("walk_plants.csv");
+    let o = run([
+        OsStr::new("detect"),
+        input.as_os_str(),
+        OsStr::new("-o"),
+        o_path.as_os_str(),
+    ]);
+    assert_ok(&o, "detect");
+    assert_eq!(files_in(&out), vec!["walk_plants.csv"], "stray files");
+    let text = std::fs::read_to_string(&o_path).unwrap();
+    let rows = parse_detect_csv(&text);
+    assert_eq!(rows.len(), n);
+    for (f, r) in rows.iter().enumerate() {
+        assert_eq!(r.0, f);
+        let want = (stamp(f) - stamp(0)) / 1000.0;
+        assert!(
+            (r.1 - want).abs() < 2e-6,
+            "time of frame {f}: {} vs {want}",
+            r.1
+        );
+        assert!((0.0..=1.0).contains(&r.4) && (0.0..=1.0).contains(&r.5));
+    }
+    // The synthetic walk is unambiguous: a foot 9-10 cm up and moving is not planted, a foot that has been
+    // flat and still for a quarter of a second is.
+    for (f, row) in rows.iter().enumerate() {
+        let settled = |side: usize| {
+            (f.saturating_sub(4)..=(f + 4).min(n - 1)).all(|k| lifts(k, 0.0)[side] == 0.0)
+        };
+        for (side, lift) in lifts(f, 0.0).into_iter().enumerate() {
+            let label = if side == 0 { row.2 } else { row.3 };
+            if lift > 0.09 {
+                assert!(
+                    !label,
+                    "frame {f}: foot {side} is {lift:.3} m up but planted"
+                );
+            }
+            if settled(side) {
+                assert!(
+                    label,
+                    "frame {f}: foot {side} is flat and still but not planted"
+                );
+            }
+        }
+    }
+    // Without -o the same CSV goes to standard output.
+    let o = run([OsStr::new("detect"), input.as_os_str()]);
+    assert_ok(&o, "detect to stdout");
+    assert_eq!(String::from_utf8(o.stdout).unwrap(), text);
+}
+
+#[test]
+fn detect_a_perfectly_still_take_is_planted() {
+    // Regression: bit-identical rows merge into one sample, whose plant used to count as one frame long
+    // (dropped as shorter than the minimum plant) although the pose is held for two seconds.
+    let (d, out) = workdir();
+    let frame = walk_frames(1, 0.0, 9)[0];
+    let input = write(d.path(), "still.csv", v1_csv(&vec![frame; 60]));
+    let o_path = out.join("still_plants.csv");
+    let o = run([
+        OsStr::new("detect"),
+        input.as_os_str(),
+        OsStr::new("-o"),
+        o_path.as_os_str(),
+    ]);
+    assert_ok(&o, "detect still");
+    let rows = parse_detect_csv(&std::fs::read_to_string(&o_path).unwrap());
+    assert_eq!(rows.len(), 60);
+    for r in &rows {
+        // Labels follow the probabilities when nothing moves.
+        assert_eq!(r.2, r.4 > 0.5, "{r:?}");
+        assert_eq!(r.3, r.5 > 0.5, "{r:?}");
+        assert!(
+            r.2 && r.3,
+            "a motionless standing pose must be planted: {r:?}"
+        );
+    }
+}
+
+#[test]
+fn detect_out_dir_with_two_takes() {
+    let (d, out) = workdir();
+    let a = write(d.path(), "take_a.csv", v1_csv(&walk_frames(45, 0.0, 10)));
+    let b = write(d.path(), "take_b.bvh", small_bvh(50));
+    let o = run([
+        OsStr::new("detect"),
+        a.as_os_str(),
+        b.as_os_str(),
+        OsStr::new("--out-dir"),
+        out.as_os_str(),
+    ]);
+    assert_ok(&o, "detect --out-dir");
+    assert_eq!(
+        files_in(&out),
+        vec!["take_a_plants.csv", "take_b_plants.csv"],
+        "exactly one CSV per take, no temporary files"
+    );
+    for (stem, n) in [("take_a", 45), ("take_b", 50)] {
+        let text = std::fs::read_to_string(out.join(format!("{stem}_plants.csv"))).unwrap();
+        assert_eq!(parse_detect_csv(&text).len(), n, "{stem}");
+    }
+    // Several takes need --out-dir.
+    let o = run([OsStr::new("detect"), a.as_os_str(), b.as_os_str()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(stderr(&o).trim().lines().count(), 1, "{}", stderr(&o));
+}
+
+/// Check segments JSON against the detect CSV of the same run: the arrays are exactly the runs of 1s.
+fn check_segments(json: &str, csv: &str) {
+    let v: serde_json::Value = serde_json::from_str(json).expect("segments JSON parses");
+    let rows = parse_detect_csv(csv);
+    assert_eq!(v["frames"].as_u64(), Some(rows.len() as u64));
+    for (foot, key) in ["left", "right"].iter().enumerate() {
+        let arr = v[key]
+            .as_array()
+            .unwrap_or_else(|| panic!("no \"{key}\" array: {v}"));
+        let mut from_json = vec![false; rows.len()];
+        for s in arr {
+            let (a, b) = (
+                s["start_frame"].as_u64().unwrap() as usize,
+                s["end_frame"].as_u64().unwrap() as usize,
+            );
+            assert!(a <= b && b < rows.len(), "{s}");
+            assert!((s["start_time"].as_f64().unwrap() - rows[a].1).abs() < 1e-5);
+            assert!((s["end_time"].as_f64().unwrap() - rows[b].1).abs() < 1e-5);
+            from_json[a..=b].fill(true);
+        }
+        let from_csv: Vec<bool> = rows
+            .iter()
+            .map(|r| if foot == 0 { r.2 } else { r.3 })
+            .collect();
+        assert_eq!(from_json, from_csv, "{key} segments vs CSV labels");
+        assert!(!arr.is_empty(), "the synthetic walk has {key} plants");
+    }
+}
+
+#[test]
+fn detect_segments_json() {
+    let (d, out) = workdir();
+    let input = write(d.path(), "walk.csv", v1_csv(&walk_frames(90, 0.5, 11)));
+    // An explicit path.
+    let csv = out.join("walk_plants.csv");
+    let seg = out.join("walk_segments.json");
+    let o = run([
+        OsStr::new("detect"),
+        input.as_os_str(),
+        OsStr::new("-o"),
+        csv.as_os_str(),
+        OsStr::new("--segments"),
+        seg.as_os_str(),
+    ]);
+    assert_ok(&o, "detect --segments PATH");
+    check_segments(
+        &std::fs::read_to_string(&seg).unwrap(),
+        &std::fs::read_to_string(&csv).unwrap(),
+    );
+    // The bare flag with --out-dir writes <stem>_segments.json beside each CSV (regression: the empty value
+    // standing for "no path" used to be rejected by the argument parser).
+    let od = d.path().join("od");
+    let o = run([
+        OsStr::new("detect"),
+        input.as_os_str(),
+        OsStr::new("--out-dir"),
+        od.as_os_str(),
+        OsStr::new("--segments"),
+    ]);
+    assert_ok(&o, "detect --out-dir D --segments");
+    assert_eq!(files_in(&od), vec!["walk_plants.csv", "walk_segments.json"]);
+    check_segments(
+        &std::fs::read_to_string(od.join("walk_segments.json")).unwrap(),
+        &std::fs::read_to_string(od.join("walk_plants.csv")).unwrap(),
+    );
+    // ... and beside -o.
+    let o_csv = d.path().join("flag.csv");
+    let o = run([
+        OsStr::new("detect"),
+        input.as_os_str(),
+        OsStr::new("-o"),
+        o_csv.as_os_str(),
+        OsStr::new("--segments"),
+    ]);
+    assert_ok(&o, "detect -o F --segments");
+    check_segments(
+        &std::fs::read_to_string(d.path().join("flag.segments.json")).unwrap(),
+        &std::fs::read_to_string(&o_csv).unwrap(),
+    );
+}
+
+#[test]
+fn info_json() {
+    let (d, _out) = workdir();
+    let input = write(d.path(), "walk.csv", v1_csv(&walk_frames(60, 0.0, 12)));
+    let o = run([OsStr::new("info"), OsStr::new("--json"), input.as_os_str()]);
+    assert_ok(&o, "info --json");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("info --json prints JSON");
+    assert_eq!(v["frames"].as_u64(), Some(60), "{v}");
+    assert_eq!(v["skeleton"].as_str(), Some("kinect_v1"));
+    assert_eq!(v["units"].as_str(), Some("m"));
+    assert_eq!(v["joints"].as_array().map(Vec::len), Some(20));
+    let b = write(d.path(), "steps.bvh", small_bvh(30));
+    let o = run([
+        OsStr::new("info"),
+        OsStr::new("--json"),
+        input.as_os_str(),
+        b.as_os_str(),
+    ]);
+    assert_ok(&o, "info --json, two takes");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let frames: Vec<u64> = v
+        .as_array()
+        .expect("an array for several takes")
+        .iter()
+        .map(|t| t["frames"].as_u64().unwrap())
+        .collect();
+    assert_eq!(frames, vec![60, 30]);
+}
+
+#[test]
+fn denoise_keeps_the_input_layout() {
+    let (d, out) = workdir();
+    // Kinder-Gator style: trailing columns that are not joints, and a trailing comma.
+    let frames = walk_frames(50, 0.0, 13);
+    let base = v1_csv(&frames);
+    let mut lines = base.lines();
+    let mut csv = format!("{},User-ID,Action,\n", lines.next().unwrap());
+    for l in lines {
+        csv.push_str(&format!("{l},565,Walk-in-place,\n"));
+    }
+    let input = write(d.path(), "walk.csv", &csv);
+    let o_path = out.join("walk_denoised.csv");
+    let o = run([
+        OsStr::new("denoise"),
+        input.as_os_str(),
+        OsStr::new("-o"),
+        o_path.as_os_str(),
+    ]);
+    assert_ok(&o, "denoise");
+    assert_eq!(files_in(&out), vec!["walk_denoised.csv"]);
+    let text = std::fs::read_to_string(&o_path).unwrap();
+    let (inl, outl): (Vec<&str>, Vec<&str>) = (csv.lines().collect(), text.lines().collect());
+    assert_eq!(outl[0], inl[0], "same header, same column order");
+    assert_eq!(outl.len(), inl.len(), "one row per input row");
+    for (f, (a, b)) in inl[1..].iter().zip(&outl[1..]).enumerate() {
+        let (ca, cb): (Vec<&str>, Vec<&str>) = (a.split(',').collect(), b.split(',').collect());
+        assert_eq!(ca.len(), cb.len(), "row {f}");
+        // Timestamp and the non-joint columns are copied.
+        assert_eq!(ca[0], cb[0]);
+        assert_eq!(ca[61..], cb[61..], "row {f}");
+        // Joint values are the filtered input: finite, within a few mm of it (1 mm jitter, 10 cm steps).
+        for k in 1..61 {
+            let (x, y): (f64, f64) = (ca[k].parse().unwrap(), cb[k].parse().unwrap());
+            assert!(
+                y.is_finite() && (x - y).abs() < 0.02,
+                "row {f} col {k}: {x} -> {y}"
+            );
+        }
+    }
+}
+
+#[test]
+fn train_then_detect_with_the_model() {
+    let (d, out) = workdir();
+    let a = write(d.path(), "a.csv", v1_csv(&walk_frames(90, 0.0, 14)));
+    let b = write(d.path(), "b.csv", v1_csv(&walk_frames(75, 1.3, 15)));
+    let model = out.join("model.json");
+    let o = run([
+        OsStr::new("train"),
+        a.as_os_str(),
+        b.as_os_str(),
+        OsStr::new("-o"),
+        model.as_os_str(),
+        OsStr::new("-q"),
+    ]);
+    assert_ok(&o, "train");
+    assert_eq!(files_in(&out), vec!["model.json"]);
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).expect("model is JSON");
+    assert_eq!(m["format"].as_str(), Some("footplant-model"));
+    let data = m["provenance"]["data"].as_array().expect("provenance data");
+    assert_eq!(data.len(), 2, "{m}");
+    let csv = out.join("a_plants.csv");
+    let o = run([
+        OsStr::new("detect"),
+        a.as_os_str(),
+        OsStr::new("--model"),
+        model.as_os_str(),
+        OsStr::new("-o"),
+        csv.as_os_str(),
+    ]);
+    assert_ok(&o, "detect --model");
+    let rows = parse_detect_csv(&std::fs::read_to_string(&csv).unwrap());
+    assert_eq!(rows.len(), 90);
+    // Trained on these very takes, the model sees both states.
+    assert!(
+        rows.iter().any(|r| r.2) && rows.iter().any(|r| !r.2),
+        "left foot never changes"
+    );
+}
+
+#[test]
+fn method_svm_with_the_embedded_model() {
+    let (d, out) = workdir();
+    let input = write(d.path(), "walk.csv", v1_csv(&walk_frames(60, 0.0, 16)));
+    let csv = out.join("walk_plants.csv");
+    let o = run([
+        OsStr::new("detect"),
+        input.as_os_str(),
+        OsStr::new("--method"),
+        OsStr::new("svm"),
+        OsStr::new("-o"),
+        csv.as_os_str(),
+    ]);
+    if o.status.success() {
+        // The SVM has landed in the embedded model: then it must produce a full detection.
+        eprintln!("note: the embedded model now carries an SVM");
+        assert_eq!(
+            parse_detect_csv(&std::fs::read_to_string(&csv).unwrap()).len(),
+            60
+        );
+        return;
+    }
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert_eq!(e.trim().lines().count(), 1, "{e}");
+    assert!(e.contains("svm"), "the message names the method: {e}");
+    assert!(
+        e.contains("--method"),
+        "the message says what to use instead: {e}"
+    );
+    assert!(files_in(&out).is_empty(), "{:?}", files_in(&out));
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Real files (only inside the workplace)
+
+#[test]
+fn detect_one_real_file_of_each_layout() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    if !root.is_dir() {
+        eprintln!(
+            "skipping: ../shared/data not found (real data is only present inside the workplace)"
+        );
+        return;
+    }
+    let first = |rel: &str, keep: &dyn Fn(&str) -> bool| -> PathBuf {
+        let mut v: Vec<PathBuf> = Vec::new();
+        let mut stack = vec![root.join(rel)];
+        while let Some(d) = stack.pop() {
+            for e in std::fs::read_dir(&d).unwrap() {
+                let p = e.unwrap().path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if keep(&p.file_name().unwrap().to_string_lossy()) {
+                    v.push(p);
+                }
+            }
+        }
+        v.sort();
+        v.into_iter()
+            .next()
+            .unwrap_or_else(|| panic!("no file in {rel}"))
+    };
+    let picks = [
+        first("kinect_v1/kinder_gator", &|n| n.ends_with(".csv")),
+        first("kinect_v1/utkinect", &|n| n.starts_with("joints_")),
+        first("kinect_v2/ucalgary", &|n| n.contains("GeometricPositions")),
+        first("kinect_v2/khokhlova", &|n| n.starts_with("JointsInfo")),
+        first("mocap/cmu", &|n| n == "02_01.bvh"),
+        first("mocap/bandai", &|n| n.contains("_walk_normal_")),
+    ];
+    let (_d, out) = workdir();
+    let model = footplant::model::Model::embedded();
+    for p in &picks {
+        let n = p.file_name().unwrap().to_string_lossy().into_owned();
+        let csv = out.join(format!("{n}.csv"));
+        let o = run([
+            OsStr::new("detect"),
+            p.as_os_str(),
+            OsStr::new("-o"),
+            csv.as_os_str(),
+        ]);
+        assert_ok(&o, &n);
+        let text = std::fs::read_to_string(&csv).unwrap();
+        // The binary writes exactly what the library computes.
+        let take = footplant::take::read(p, &Default::default()).unwrap();
+        let det = footplant::pipeline::detect(&take, &model, &Default::default()).unwrap();
+        assert_eq!(parse_detect_csv(&text).len(), take.n_frames(), "{n}");
+        assert_eq!(text, footplant::output::detection_csv(&take, &det), "{n}");
+    }
+    assert_eq!(files_in(&out).len(), picks.len());
+}

@@ -1,0 +1,523 @@
+//! Integration tests over every real take in `../shared/data` (Kinder-Gator, UTKinect, UCalgary, Khokhlova,
+//! CMU, Bandai-Namco). That folder only exists inside the workplace; elsewhere every test prints why it skips
+//! and passes.
+//!
+//! Every expected count (frames, joints, repeated ids, rows without a body, inferred joints, times) is derived
+//! here from the file's own text, independently of the readers under test. The numeric bounds on the ground
+//! estimate and leg lengths were set after measuring the real values (quoted next to each bound) with margin.
+
+use footplant::model::Model;
+use footplant::output;
+use footplant::pipeline::{self, DetectOptions, Detection};
+use footplant::sampling::Samples;
+use footplant::take::{self, Role, Skeleton, Take, TimeSource, Tracking, Units};
+use std::path::{Path, PathBuf};
+
+// ---------------------------------------------------------------------------------------------------------
+// Helpers
+
+fn data_dir() -> Option<PathBuf> {
+    let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    if d.is_dir() {
+        Some(d)
+    } else {
+        eprintln!(
+            "skipping: ../shared/data not found (real data is only present inside the workplace)"
+        );
+        None
+    }
+}
+
+fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+    let rd = std::fs::read_dir(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    for e in rd {
+        let p = e.expect("directory entry").path();
+        if p.is_dir() {
+            walk(&p, out);
+        } else {
+            out.push(p);
+        }
+    }
+}
+
+/// Every file under `root/rel` whose name satisfies `keep`, sorted. Panics when there is none: the data folder
+/// exists, so an empty selection means the layout changed and the test would pass vacuously.
+fn files(root: &Path, rel: &str, keep: impl Fn(&str) -> bool) -> Vec<PathBuf> {
+    let dir = root.join(rel);
+    assert!(dir.is_dir(), "{} is missing", dir.display());
+    let mut all = Vec::new();
+    walk(&dir, &mut all);
+    let mut v: Vec<PathBuf> = all
+        .into_iter()
+        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(&keep))
+        .collect();
+    v.sort();
+    assert!(!v.is_empty(), "no take files found in {}", dir.display());
+    v
+}
+
+fn name(p: &Path) -> String {
+    p.file_name().unwrap().to_string_lossy().into_owned()
+}
+
+/// The file's lines that hold anything but whitespace (trimmed).
+fn nonblank_lines(p: &Path) -> Vec<String> {
+    let bytes = std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    String::from_utf8_lossy(&bytes)
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .map(str::to_string)
+        .collect()
+}
+
+/// The integer after "Frames:" in a BVH's MOTION section.
+fn bvh_frames(p: &Path) -> usize {
+    nonblank_lines(p)
+        .iter()
+        .skip_while(|l| !l.eq_ignore_ascii_case("MOTION"))
+        .find_map(|l| l.strip_prefix("Frames:").map(|v| v.trim().parse().unwrap()))
+        .unwrap_or_else(|| panic!("{}: no Frames: line", p.display()))
+}
+
+/// Joints a BVH declares: ROOT, JOINT and End Site entries of its hierarchy (the reader keeps end sites).
+fn bvh_declared_joints(p: &Path) -> usize {
+    nonblank_lines(p)
+        .iter()
+        .take_while(|l| !l.eq_ignore_ascii_case("MOTION"))
+        .filter(|l| {
+            let first = l.split_whitespace().next().unwrap_or("");
+            first == "ROOT" || first == "JOINT" || first == "End"
+        })
+        .count()
+}
+
+fn percentile(v: &mut [f64], q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    percentile(v, 0.5)
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// Median over frames and both legs of hip-knee + knee-ankle (metres), using the take's roles.
+fn leg_length(take: &Take) -> f64 {
+    let mut legs = Vec::new();
+    for f in 0..take.n_frames() {
+        for (h, k, a) in [
+            (Role::LeftHip, Role::LeftKnee, Role::LeftAnkle),
+            (Role::RightHip, Role::RightKnee, Role::RightAnkle),
+        ] {
+            let p = |r: Role| take.pos(f, take.joint(r).expect("leg role"));
+            let l = dist(p(h), p(k)) + dist(p(k), p(a));
+            if l.is_finite() {
+                legs.push(l);
+            }
+        }
+    }
+    assert!(!legs.is_empty(), "{}: no complete leg", take.name());
+    median(&mut legs)
+}
+
+/// Run `f` over the files on every core, largest file first (the CMU set alone is seconds of debug-build
+/// work per long clip); results in the order of `files`.
+fn par_map<T: Send>(files: &[PathBuf], f: impl Fn(&Path) -> T + Sync) -> Vec<T> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
+    let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let mut order: Vec<usize> = (0..files.len()).collect();
+    order.sort_by_key(|i| std::cmp::Reverse(std::fs::metadata(&files[*i]).map_or(0, |m| m.len())));
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<T>>> = Mutex::new((0..files.len()).map(|_| None).collect());
+    std::thread::scope(|s| {
+        let workers: Vec<_> = (0..threads.min(files.len()))
+            .map(|_| {
+                s.spawn(|| loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&i) = order.get(k) else { break };
+                    let r = f(&files[i]);
+                    results.lock().unwrap_or_else(|e| e.into_inner())[i] = Some(r);
+                })
+            })
+            .collect();
+        for w in workers {
+            if let Err(e) = w.join() {
+                std::panic::resume_unwind(e);
+            }
+        }
+    });
+    results
+        .into_inner()
+        .unwrap_or_else(|e| e.into_inner())
+        .into_iter()
+        .map(|r| r.expect("every file was processed"))
+        .collect()
+}
+
+struct Checked {
+    take: Take,
+    det: Detection,
+}
+
+/// The checks every real file must pass: it reads, has the frame count the file states, a clock starting at 0
+/// that never goes back, consistent array shapes, and a detection with the embedded model whose labels,
+/// probabilities, segments and CSV agree with the take.
+fn check_common(path: &Path, expected_frames: usize) -> Checked {
+    let n = name(path);
+    let take =
+        take::read(path, &Default::default()).unwrap_or_else(|e| panic!("{n}: read failed: {e}"));
+    let nf = take.n_frames();
+    let nj = take.n_joints();
+    assert_eq!(nf, expected_frames, "{n}: frame count");
+    assert_eq!(take.positions.len(), nf * nj, "{n}: positions shape");
+    assert_eq!(take.tracking.len(), nf * nj, "{n}: tracking shape");
+    assert_eq!(take.times[0], 0.0, "{n}: clock must start at 0");
+    assert!(take.times.iter().all(|t| t.is_finite()), "{n}: times");
+    for (f, w) in take.times.windows(2).enumerate() {
+        assert!(w[1] >= w[0], "{n}: time goes back at frame {}", f + 1);
+    }
+    assert!(*take.times.last().unwrap() > 0.0, "{n}: zero duration");
+    // Present joints are finite metres of a plausible size; missing ones are NaN and flagged.
+    for (i, (p, t)) in take.positions.iter().zip(&take.tracking).enumerate() {
+        if *t == Tracking::Missing {
+            assert!(
+                p.iter().all(|v| v.is_nan()),
+                "{n}: missing joint {i} not NaN"
+            );
+        } else {
+            assert!(
+                p.iter().all(|v| v.is_finite() && v.abs() < 100.0),
+                "{n}: joint value {i} {p:?}"
+            );
+        }
+    }
+
+    let model = Model::embedded();
+    let det = pipeline::detect(&take, &model, &DetectOptions::default())
+        .unwrap_or_else(|e| panic!("{n}: detect failed: {e}"));
+    for foot in 0..2 {
+        assert_eq!(det.labels[foot].len(), nf, "{n}: labels length");
+        assert_eq!(det.probs[foot].len(), nf, "{n}: probs length");
+        assert!(
+            det.probs[foot]
+                .iter()
+                .all(|p| p.is_finite() && (0.0..=1.0).contains(p)),
+            "{n}: a probability outside [0, 1]"
+        );
+        // Segments are exactly the runs of planted frames.
+        let mut from_segments = vec![false; nf];
+        for s in &det.segments[foot] {
+            assert!(
+                s.start_frame <= s.end_frame && s.end_frame < nf,
+                "{n}: segment range"
+            );
+            assert_eq!(s.start_time, take.times[s.start_frame]);
+            assert_eq!(s.end_time, take.times[s.end_frame]);
+            from_segments[s.start_frame..=s.end_frame].fill(true);
+        }
+        assert_eq!(from_segments, det.labels[foot], "{n}: segments vs labels");
+    }
+    assert!(det.ground.residual_m.is_finite(), "{n}: ground residual");
+
+    let csv = output::detection_csv(&take, &det);
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "frame,time,left,right,left_p,right_p", "{n}");
+    assert_eq!(lines.len(), nf + 1, "{n}: CSV rows");
+    for (f, l) in lines[1..].iter().enumerate() {
+        let c: Vec<&str> = l.split(',').collect();
+        assert_eq!(c.len(), 6, "{n}: row {f}");
+        assert_eq!(c[0].parse::<usize>().unwrap(), f);
+        assert_eq!(c[2], if det.labels[0][f] { "1" } else { "0" });
+        assert_eq!(c[3], if det.labels[1][f] { "1" } else { "0" });
+    }
+    Checked { take, det }
+}
+
+/// Fraction of frames labelled planted, both feet pooled.
+fn planted_fraction(det: &Detection) -> f64 {
+    let n = det.labels[0].len() + det.labels[1].len();
+    det.labels.iter().flatten().filter(|b| **b).count() as f64 / n as f64
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Kinect v1
+
+#[test]
+fn kinder_gator_every_csv() {
+    let Some(root) = data_dir() else { return };
+    let paths = files(&root, "kinect_v1/kinder_gator", |n| n.ends_with(".csv"));
+    let raise = par_map(&paths, |p| {
+        let n = name(p);
+        let lines = nonblank_lines(p);
+        let c = check_common(p, lines.len() - 1);
+        let t = &c.take;
+        assert_eq!(t.n_joints(), 20, "{n}");
+        assert_eq!(t.skeleton, Skeleton::KinectV1, "{n}");
+        assert_eq!(t.units, Units::M, "{n}");
+        assert_eq!(t.time_source, TimeSource::File, "{n}");
+        // ~30 fps sensor clock; measured median steps 32-33 ms.
+        let dt = t.median_dt();
+        assert!((0.025..0.040).contains(&dt), "{n}: median step {dt}");
+        // The clock is the Timestamp column (ms) from the first row.
+        let ts: Vec<f64> = lines[1..]
+            .iter()
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        for f in 0..t.n_frames() {
+            let want = (ts[f] - ts[0]) / 1000.0;
+            assert!((t.times[f] - want).abs() < 1e-9, "{n}: time of frame {f}");
+        }
+        // Metres were detected from the skeleton: adults' and children's legs (measured 0.47-0.86 m).
+        let leg = leg_length(t);
+        assert!((0.4..1.0).contains(&leg), "{n}: leg {leg} m");
+        n.contains("Raise-your-hand")
+            .then(|| planted_fraction(&c.det))
+    });
+    // "Raise your hand" is the both-feet-planted control. Measured planted fractions 0.74-1.00 per take;
+    // the bound leaves room for model changes but catches a detector that stops seeing still feet.
+    let raise: Vec<f64> = raise.into_iter().flatten().collect();
+    assert!(!raise.is_empty());
+    let mean = raise.iter().sum::<f64>() / raise.len() as f64;
+    eprintln!("kinder-gator raise-your-hand planted fractions {raise:.2?}");
+    assert!(
+        mean > 0.6,
+        "standing control planted only {mean:.2} of frames"
+    );
+}
+
+#[test]
+fn utkinect_every_file() {
+    let Some(root) = data_dir() else { return };
+    let paths = files(&root, "kinect_v1/utkinect", |n| {
+        n.starts_with("joints_") && n.ends_with(".txt")
+    });
+    par_map(&paths, |p| {
+        let n = name(p);
+        let lines = nonblank_lines(p);
+        let c = check_common(p, lines.len());
+        let t = &c.take;
+        assert_eq!(t.n_joints(), 20, "{n}");
+        assert_eq!(t.skeleton, Skeleton::KinectV1, "{n}");
+        assert_eq!(t.units, Units::M, "{n}");
+        assert_eq!(
+            t.time_source,
+            TimeSource::FrameIds { fps: 30.0 },
+            "{n}: frame ids over the default 30 fps"
+        );
+        let ids: Vec<f64> = lines
+            .iter()
+            .map(|l| l.split_whitespace().next().unwrap().parse().unwrap())
+            .collect();
+        for f in 0..t.n_frames() {
+            let want = (ids[f] - ids[0]) / 30.0;
+            assert!((t.times[f] - want).abs() < 1e-9, "{n}: time of frame {f}");
+        }
+        // Repeated ids (two rows, one time) are merged into one sample each.
+        let repeats = ids.windows(2).filter(|w| w[0] == w[1]).count();
+        assert!(repeats > 0, "{n}: the UTKinect files all repeat some ids");
+        let s = Samples::from_take(t);
+        assert_eq!(s.repeated_times, repeats, "{n}");
+        assert_eq!(s.len(), t.n_frames() - repeats - s.repeated_poses, "{n}");
+        let leg = leg_length(t);
+        assert!(
+            (0.6..1.0).contains(&leg),
+            "{n}: leg {leg} m (measured 0.76-0.89)"
+        );
+    });
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Kinect v2
+
+#[test]
+fn ucalgary_every_geometric_positions_csv() {
+    let Some(root) = data_dir() else { return };
+    let paths = files(&root, "kinect_v2/ucalgary", |n| {
+        n.contains("GeometricPositions") && n.ends_with(".csv")
+    });
+    let residuals = par_map(&paths, |p| {
+        let n = name(p);
+        let lines = nonblank_lines(p);
+        let c = check_common(p, lines.len() - 1);
+        let t = &c.take;
+        assert_eq!(
+            t.n_frames(),
+            120,
+            "{n}: every UCalgary run is 4 s at 30 fps"
+        );
+        assert_eq!(t.n_joints(), 18, "{n}");
+        assert_eq!(t.skeleton, Skeleton::KinectV2, "{n}");
+        assert_eq!(t.units, Units::M, "{n}");
+        assert_eq!(
+            t.time_source,
+            TimeSource::Fps { fps: 30.0 },
+            "{n}: no clock"
+        );
+        assert!((t.median_dt() - 1.0 / 30.0).abs() < 1e-12, "{n}");
+        // No tracking-state column: everything present is tracked.
+        assert!(
+            t.tracking.iter().all(|s| *s != Tracking::Inferred),
+            "{n}: no inferred state without a state column"
+        );
+        c.det.ground.residual_m
+    });
+    // Measured over the 52 runs: median 1.4 cm, 45 of 52 under 3 cm, worst 15 cm. The outliers are real: as
+    // the walker nears the sensor the feet leave its view and Kinect v2 extrapolates them (sub6/Run2 feet drop
+    // from y = -0.2 m to -0.84 m and jump back to -0.3 m within the take), so there is no single floor plane.
+    let mut r = residuals.clone();
+    let med = median(&mut r);
+    let under = residuals.iter().filter(|v| **v < 0.03).count();
+    eprintln!(
+        "ucalgary ground residual: median {med:.4} m, {under} of {} under 3 cm",
+        residuals.len()
+    );
+    assert!(med < 0.02, "median residual {med}");
+    assert!(
+        under as f64 >= 0.75 * residuals.len() as f64,
+        "only {under} of {} runs have a ground residual under 3 cm",
+        residuals.len()
+    );
+    assert!(residuals.iter().all(|v| *v < 0.25), "{residuals:?}");
+}
+
+#[test]
+fn khokhlova_body_stream() {
+    let Some(root) = data_dir() else { return };
+    let paths = files(&root, "kinect_v2/khokhlova", |n| {
+        n.starts_with("JointsInfo") && n.ends_with(".txt")
+    });
+    par_map(&paths, |p| {
+        let n = name(p);
+        let lines = nonblank_lines(p);
+        // Lines without a body are kept as frames, so every non-empty line is one.
+        let c = check_common(p, lines.len());
+        let t = &c.take;
+        assert_eq!(t.n_joints(), 25, "{n}");
+        assert_eq!(t.skeleton, Skeleton::KinectV2, "{n}");
+        assert_eq!(t.units, Units::M, "{n}");
+        assert_eq!(t.time_source, TimeSource::File, "{n}");
+        let toks: Vec<Vec<f64>> = lines
+            .iter()
+            .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+            .collect();
+        for f in 0..t.n_frames() {
+            let want = (toks[f][1] - toks[0][1]) / 1000.0;
+            assert!((t.times[f] - want).abs() < 1e-9, "{n}: time of frame {f}");
+        }
+        let mut bodiless = 0;
+        let mut inferred_in_file = 0;
+        for (f, row) in toks.iter().enumerate() {
+            let all_missing = (0..25).all(|j| t.state(f, j) == Tracking::Missing);
+            if row.len() != 202 {
+                bodiless += 1;
+                assert!(all_missing, "{n}: line {} has no body", t.lines[f]);
+                continue;
+            }
+            for j in 0..25 {
+                let b = 2 + 8 * j;
+                let zero = row[b + 1] == 0.0 && row[b + 2] == 0.0 && row[b + 3] == 0.0;
+                let want = match row[b] as i64 {
+                    _ if zero => Tracking::Missing,
+                    0 => Tracking::Missing,
+                    1 => Tracking::Inferred,
+                    _ => Tracking::Tracked,
+                };
+                assert_eq!(t.state(f, j), want, "{n}: frame {f} joint {j}");
+                inferred_in_file += usize::from(want == Tracking::Inferred);
+            }
+        }
+        assert!(bodiless > 0, "{n}: the file has frames without a body");
+        assert!(inferred_in_file > 0, "{n}: the file has inferred joints");
+        assert_eq!(
+            t.metadata.get("frames_without_body"),
+            Some(&bodiless.to_string()),
+            "{n}"
+        );
+        let missing_rows = (0..t.n_frames())
+            .filter(|f| (0..25).all(|j| t.state(*f, j) == Tracking::Missing))
+            .count();
+        assert!(missing_rows >= bodiless, "{n}");
+        // The feet are tracked on enough frames for a floor.
+        assert!(
+            c.det.ground.residual_m < 0.1,
+            "{n}: {}",
+            c.det.ground.residual_m
+        );
+    });
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Mocap
+
+#[test]
+fn cmu_every_bvh() {
+    let Some(root) = data_dir() else { return };
+    let paths = files(&root, "mocap/cmu", |n| n.ends_with(".bvh"));
+    let walk_residual = par_map(&paths, |p| {
+        let n = name(p);
+        let c = check_common(p, bvh_frames(p));
+        let t = &c.take;
+        assert_eq!(t.n_joints(), bvh_declared_joints(p), "{n}");
+        assert_eq!(t.skeleton, Skeleton::Cmu, "{n}");
+        assert_eq!(t.units, Units::Cmu, "{n}");
+        assert_eq!(t.time_source, TimeSource::File, "{n}");
+        let fps = 1.0 / t.median_dt();
+        assert!((fps - 120.0).abs() < 0.01, "{n}: {fps} fps");
+        // Measured 0.79-0.86 m over the clips.
+        let leg = leg_length(t);
+        assert!((0.7..1.0).contains(&leg), "{n}: leg {leg} m");
+        (n == "02_01.bvh").then_some(c.det.ground.residual_m)
+    });
+    // 02_01 is a plain walk on a flat floor: measured residual 4.3 mm.
+    match walk_residual.into_iter().flatten().next() {
+        Some(r) => assert!(r.is_finite() && r < 0.015, "02_01 ground residual {r}"),
+        None => panic!("mocap/cmu/02_01.bvh is missing"),
+    }
+}
+
+#[test]
+fn bandai_every_bvh() {
+    let Some(root) = data_dir() else { return };
+    let paths = files(&root, "mocap/bandai", |n| n.ends_with(".bvh"));
+    par_map(&paths, |p| {
+        let n = name(p);
+        let c = check_common(p, bvh_frames(p));
+        let t = &c.take;
+        assert_eq!(t.n_joints(), bvh_declared_joints(p), "{n}");
+        assert_eq!(t.skeleton, Skeleton::Bandai, "{n}");
+        assert_eq!(t.units, Units::Cm, "{n}");
+        let fps = 1.0 / t.median_dt();
+        assert!((fps - 30.0).abs() < 0.01, "{n}: {fps} fps");
+        let leg = leg_length(t);
+        assert!(
+            (0.7..1.0).contains(&leg),
+            "{n}: leg {leg} m (measured 0.80)"
+        );
+        // The floor is flat (y = 0 in the capture): the fitted plane is near horizontal. Locomotion covers
+        // metres of floor, which pins the tilt down (measured 0.1-1.9 deg). The in-place kick does not: the
+        // ridge pulls the normal toward the skeleton's up direction, which leans with the kicker (measured
+        // 5.2 deg, 0.5 deg from the skeleton's up).
+        let g = &c.det.ground;
+        let tilt = g.plane.normal[1].clamp(-1.0, 1.0).acos().to_degrees();
+        let max_tilt = if n.contains("_kick") { 8.0 } else { 3.0 };
+        assert!(tilt < max_tilt, "{n}: floor tilted {tilt} deg: {g:?}");
+        // Toe joints rest on the estimated ground: their 5th-percentile height is near 0.
+        let mut h: Vec<f64> = (0..t.n_frames())
+            .flat_map(|f| {
+                [Role::LeftToe, Role::RightToe]
+                    .map(|r| g.plane.height(t.pos(f, t.joint(r).unwrap())))
+            })
+            .collect();
+        let p5 = percentile(&mut h, 0.05);
+        // Walking (long stance phases): measured |p5| 0.2-0.9 cm. Running and dashing: measured up to 5.1 cm
+        // (dash_active): with flight phases the robust fit through the lower toe settles between stance and
+        // flight heights instead of on the stance level; see the report that came with these tests.
+        let bound = if n.contains("_walk") { 0.015 } else { 0.06 };
+        assert!(p5.abs() < bound, "{n}: toe 5th-percentile height {p5} m");
+    });
+}
