@@ -12,18 +12,26 @@
 pub mod error;
 pub mod geom;
 pub mod take;
+pub mod train;
 
 pub use error::{Error, Result};
 pub mod classify;
 pub mod denoise;
+pub mod eval;
+// pub mod experiment; (waits for simulate)
 pub mod features;
 pub mod ground;
+pub mod knn;
 pub mod labels;
 pub mod model;
 pub mod output;
 pub mod pipeline;
+// pub mod plot;
 pub mod sampling;
 pub mod segments;
+
+pub mod smooth;
+pub mod svm;
 
 #[cfg(feature = "python")]
 mod python;

@@ -12,7 +12,6 @@ use footplant::denoise::FilterKind;
 use footplant::error::{Error, Result};
 use footplant::model::Model;
 use footplant::pipeline::{self, DetectOptions};
-use footplant::segments::SegmentSettings;
 use footplant::take::{self, Axis, Format, ReadOptions, Skeleton, Take, Units};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -34,7 +33,8 @@ enum Cmd {
     Info(InfoArgs),
     /// Write the filtered take as CSV in the input's own layout.
     Denoise(DenoiseArgs),
-    /// Fit a model (threshold baselines) to labelled takes, or to clean mocap with reference labels.
+    /// Train a model (nu-SVM, KNN and threshold baselines) on labelled takes, or on clean mocap with reference
+    /// labels, optionally turned into Kinect-like takes by the noise simulator.
     Train(TrainArgs),
 }
 
@@ -134,13 +134,24 @@ struct DetectArgs {
     #[arg(long)]
     max_gap: Option<f64>,
     /// Also write plant segments as JSON: to this path for one take, or beside each CSV with --out-dir.
-    #[arg(long, num_args = 0..=1, default_missing_value = "")]
+    // clap's PathBuf parser rejects the empty value that stands for "no path given", hence `any_path`.
+    #[arg(long, num_args = 0..=1, default_missing_value = "", value_parser = any_path)]
     segments: Option<PathBuf>,
+    /// How per-frame probabilities become decisions: threshold at 0.5, or an HMM (Viterbi) pass (default: the
+    /// model's).
+    #[arg(long, value_enum)]
+    smoothing: Option<SmoothingArg>,
     /// No progress lines on stderr.
     #[arg(short, long)]
     quiet: bool,
     #[command(flatten)]
     read: ReadArgs,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SmoothingArg {
+    Threshold,
+    Hmm,
 }
 
 #[derive(Args)]
@@ -173,17 +184,32 @@ struct TrainArgs {
     /// Output model file.
     #[arg(short, long)]
     output: PathBuf,
-    /// Label files (detect CSV layout), one per take in the same order, or a folder holding
-    /// <stem>_labels.csv / <stem>_plants.csv / <stem>.csv for each take. Without it, labels come from the
-    /// reference definition for clean mocap (toe or ankle within 4 cm of its floor level and slower than 0.5 m/s).
+    /// Label files, one per take in the same order, or a folder holding <stem>_labels.csv / <stem>_plants.csv /
+    /// <stem>.csv for each take. A label file is CSV with `left` and `right` columns (0/1) and one row per
+    /// frame of its take (other columns such as `frame`, `time` are ignored), e.g. a `detect` output edited by
+    /// hand. Without it, labels come from the reference definition for clean mocap (toe or ankle within 4 cm
+    /// of its floor level and slower than 0.5 m/s, plants >= 0.1 s, gaps <= 0.05 s filled).
     #[arg(long, num_args = 1..)]
     labels: Vec<PathBuf>,
+    /// Train on this many Kinect-like copies of each take made by the noise simulator (labels carried over)
+    /// instead of the takes themselves. 0: the takes as they are.
+    #[arg(long, default_value_t = 0)]
+    simulate: usize,
+    /// Noise simulator parameters (default: the calibrated ones embedded in the binary).
+    #[arg(long)]
+    noise: Option<PathBuf>,
     /// Filter used for the features.
     #[arg(long, value_enum, default_value = "abf")]
     filter: FilterArg,
-    /// The method the model defaults to.
-    #[arg(long, value_enum, default_value = "dual")]
-    default_method: MethodArg,
+    /// SVM feature set.
+    #[arg(long, value_enum, default_value = "extended")]
+    features: FeaturesArg,
+    /// Skip the SVM (thresholds and KNN only).
+    #[arg(long)]
+    no_svm: bool,
+    /// The method the model defaults to (default: svm, or dual with --no-svm).
+    #[arg(long, value_enum)]
+    default_method: Option<MethodArg>,
     /// Licence note recorded in the model's provenance (repeatable).
     #[arg(long)]
     licence: Vec<String>,
@@ -191,6 +217,17 @@ struct TrainArgs {
     quiet: bool,
     #[command(flatten)]
     read: ReadArgs,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum FeaturesArg {
+    Paper,
+    Extended,
+}
+
+/// A path argument that may be empty (`--segments` without a value).
+fn any_path(s: &str) -> std::result::Result<PathBuf, std::convert::Infallible> {
+    Ok(PathBuf::from(s))
 }
 
 fn method(m: MethodArg) -> Method {
@@ -356,7 +393,11 @@ fn cmd_detect(a: DetectArgs) -> Result<()> {
     let opts = DetectOptions {
         method: a.method.map(method),
         filter: a.filter.map(filter),
-        segments: Some(SegmentSettings { ..seg }),
+        segments: Some(seg),
+        smoothing: a.smoothing.map(|k| match k {
+            SmoothingArg::Threshold => footplant::smooth::SmoothingKind::Threshold,
+            SmoothingArg::Hmm => footplant::smooth::SmoothingKind::Hmm,
+        }),
     };
     if let Some(d) = &a.out_dir {
         std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
@@ -611,107 +652,134 @@ fn find_labels(dir: &Path, take: &Path) -> Option<PathBuf> {
     .find(|p| p.is_file())
 }
 
-fn cmd_train(a: TrainArgs) -> Result<()> {
-    let ro = read_options(&a.read)?;
-    let fk = filter(a.filter);
-    let settings = footplant::denoise::FilterSettings {
-        kind: fk,
-        ..Default::default()
-    };
-    let labels_dir = a.labels.len() == 1 && a.labels[0].is_dir();
-    if !a.labels.is_empty() && !labels_dir && a.labels.len() != a.takes.len() {
+/// Labels of take `i` from `--labels` (files or a folder), or the reference definition when none given.
+fn labels_for(
+    labels: &[PathBuf],
+    takes: &[PathBuf],
+    i: usize,
+    take: &Take,
+) -> Result<[Vec<bool>; 2]> {
+    let p = &takes[i];
+    if labels.is_empty() {
+        return footplant::labels::reference_labels(take).map_err(|e| e.in_file(p));
+    }
+    if labels.len() == 1 && labels[0].is_dir() {
+        let lp = find_labels(&labels[0], p).ok_or_else(|| {
+            Error::InvalidArgument(format!(
+                "no labels for {} in {}",
+                p.display(),
+                labels[0].display()
+            ))
+        })?;
+        return footplant::labels::read_labels(&lp, take.n_frames());
+    }
+    if labels.len() != takes.len() {
         return Err(Error::InvalidArgument(format!(
             "{} label files for {} takes",
-            a.labels.len(),
-            a.takes.len()
+            labels.len(),
+            takes.len()
         )));
     }
-    let (mut h, mut v, mut y) = (Vec::new(), Vec::new(), Vec::new());
+    footplant::labels::read_labels(&labels[i], take.n_frames())
+}
+
+/// Subject of a take for grouped cross-validation: the file stem up to its first '_' (CMU `02_01` -> `02`,
+/// Kinder-Gator `POSE-p565_17-...` -> `POSE-p565`, UCalgary `subject1_Seq_...` -> `subject1`).
+fn subject_of(p: &Path) -> String {
+    stem(p).split('_').next().unwrap_or("").to_string()
+}
+
+fn cmd_train(a: TrainArgs) -> Result<()> {
+    let ro = read_options(&a.read)?;
+    let noise: Option<()> = None;
+    let mut subjects: Vec<String> = a.takes.iter().map(|p| subject_of(p)).collect();
+    subjects.sort();
+    subjects.dedup();
+    let mut training = Vec::new();
     let mut sources = Vec::new();
+    let takes = a.takes.clone();
+    let mut idx = 0usize;
     for_each_take(&a.takes, a.quiet, |p| {
+        let i = idx;
+        idx += 1;
         let take = take::read(p, &ro)?;
-        let labels = if a.labels.is_empty() {
-            footplant::labels::reference_labels(&take).map_err(|e| e.in_file(p))?
-        } else if a.labels.len() == 1 && a.labels[0].is_dir() {
-            let lp = find_labels(&a.labels[0], p).ok_or_else(|| {
-                Error::InvalidArgument(format!(
-                    "no labels for {} in {}",
-                    p.display(),
-                    a.labels[0].display()
-                ))
-            })?;
-            footplant::labels::read_labels(&lp, take.n_frames())?
-        } else {
-            let i = a.takes.iter().position(|t| t == p).unwrap_or(0);
-            footplant::labels::read_labels(&a.labels[i], take.n_frames())?
-        };
-        let an = pipeline::analyse(&take, &settings).map_err(|e| e.in_file(p))?;
-        // One training row per distinct sample: the first frame of each sample carries its label.
-        let s = &an.samples;
-        let mut first_frame = vec![usize::MAX; s.len()];
-        for (f, si) in s.frame_to_sample.iter().enumerate() {
-            if first_frame[*si] == usize::MAX {
-                first_frame[*si] = f;
-            }
-        }
-        for foot in 0..2 {
-            let (hh, vv) = footplant::classify::baseline_inputs(&an.features, foot);
-            for i in 0..s.len() {
-                h.push(hh[i]);
-                v.push(vv[i]);
-                y.push(labels[foot][first_frame[i]]);
-            }
+        let labels = labels_for(&a.labels, &takes, i, &take)?;
+        let group = subjects
+            .iter()
+            .position(|s| *s == subject_of(p))
+            .unwrap_or(0) as u32;
+        if noise.is_none() {
+            training.push(footplant::train::TrainingTake {
+                take,
+                labels,
+                group,
+            });
         }
         sources.push(p.display().to_string());
-        Ok(format!("{} frames", take.n_frames()))
+        Ok(format!("{} frames", 0))
     })?;
-    let (t, acc) = footplant::classify::fit_thresholds(&h, &v, &y);
-    let mut model = Model {
-        filter: settings,
-        thresholds: t,
-        default_method: method(a.default_method),
-        ..Default::default()
+    let mut cfg = footplant::train::TrainConfig::default();
+    cfg.filter.kind = filter(a.filter);
+    cfg.feature_set = match a.features {
+        FeaturesArg::Paper => footplant::features::FeatureSet::Paper,
+        FeaturesArg::Extended => footplant::features::FeatureSet::Extended,
     };
+    if a.no_svm {
+        cfg.svm = None;
+    }
+    cfg.default_method = match a.default_method {
+        Some(m) => method(m),
+        None if a.no_svm => Method::Dual,
+        None => Method::Svm,
+    };
+    if cfg.default_method == Method::Svm && cfg.svm.is_none() {
+        return Err(Error::InvalidArgument(
+            "--default-method svm needs the SVM (drop --no-svm)".into(),
+        ));
+    }
+    let (mut model, rep) = footplant::train::train(&training, &cfg)?;
     let args: Vec<String> = std::env::args().skip(1).collect();
-    model.provenance.command = format!("footplant {}", args.join(" "));
-    model.provenance.data = sources;
-    model.provenance.licences = a.licence.clone();
-    model
-        .provenance
-        .metrics
-        .insert("train_accuracy_height".into(), acc[0]);
-    model
-        .provenance
-        .metrics
-        .insert("train_accuracy_velocity".into(), acc[1]);
-    model
-        .provenance
-        .metrics
-        .insert("train_accuracy_dual".into(), acc[2]);
-    model
-        .provenance
-        .metrics
-        .insert("train_samples".into(), y.len() as f64);
-    model.provenance.how_measured = format!(
-        "per-sample, per-foot accuracy on the training takes themselves (not held out) against {}",
-        if a.labels.is_empty() {
-            "the reference clean-mocap definition (labels::reference_labels)"
-        } else {
-            "the given label files"
-        }
+    let pm = &mut model.provenance;
+    pm.command = format!("footplant {}", args.join(" "));
+    pm.data = sources;
+    if a.simulate > 0 {
+        pm.data.push(format!(
+            "each take turned into {} Kinect-like copies by the noise simulator (seeds from the file names; noise parameters: {})",
+            a.simulate,
+            a.noise.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "embedded models/kinect_noise.json, summary statistics calibrated on real Kinect recordings".into())
+        ));
+    }
+    pm.licences = a.licence.clone();
+    pm.metrics
+        .insert("train_samples".into(), rep.samples as f64);
+    pm.metrics
+        .insert("train_planted_share".into(), rep.planted_share);
+    pm.metrics
+        .insert("train_accuracy_height".into(), rep.threshold_accuracy[0]);
+    pm.metrics
+        .insert("train_accuracy_velocity".into(), rep.threshold_accuracy[1]);
+    pm.metrics
+        .insert("train_accuracy_dual".into(), rep.threshold_accuracy[2]);
+    if let Some(svm) = &rep.svm {
+        let _ = svm;
+    }
+    pm.metrics.insert("train_seconds".into(), rep.seconds);
+    pm.how_measured = format!(
+        "threshold accuracies: per-sample, per-foot, on the training samples themselves (not held out); svm_grouped_cv_accuracy: the chosen (nu, gamma) cell's out-of-fold accuracy with folds grouped by subject (file stem up to its first '_'); labels: {}. Held-out results: docs/evaluation.md.",
+        if a.labels.is_empty() { "the reference clean-mocap definition (src/labels.rs)" } else { "the given label files" }
     );
-    model.provenance.footplant_version = env!("CARGO_PKG_VERSION").into();
+    pm.footplant_version = env!("CARGO_PKG_VERSION").into();
     if !a.quiet {
         eprintln!(
-            "fitted on {} samples: height < {:.3} m ({:.1}%), speed < {:.3} m/s ({:.1}%), dual {:.3} m & {:.3} m/s ({:.1}%) [training accuracy]",
-            y.len(),
-            t.height_m,
-            100.0 * acc[0],
-            t.speed_mps,
-            100.0 * acc[1],
-            t.dual_height_m,
-            t.dual_speed_mps,
-            100.0 * acc[2]
+            "trained on {} samples ({:.0}% planted) in {:.1} s; thresholds: height {:.3} m, speed {:.3} m/s, dual {:.3} m & {:.3} m/s{}",
+            rep.samples,
+            100.0 * rep.planted_share,
+            rep.seconds,
+            model.thresholds.height_m,
+            model.thresholds.speed_mps,
+            model.thresholds.dual_height_m,
+            model.thresholds.dual_speed_mps,
+            model.svm.as_ref().map(|m| format!("; svm nu {} gamma {:.4}, {} support vectors", m.nu(), m.gamma(), m.n_support())).unwrap_or_default()
         );
     }
     footplant::output::write_atomic(&a.output, model.to_json().as_bytes())

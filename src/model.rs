@@ -46,9 +46,18 @@ pub struct Model {
     pub feature_version: u32,
     pub filter: FilterSettings,
     pub segments: SegmentSettings,
+    /// How per-sample probabilities become decisions before the segment clean-up.
+    #[serde(default)]
+    pub smoothing: crate::smooth::Smoothing,
     /// The classifier `detect` uses when `--method` is absent.
     pub default_method: Method,
     pub thresholds: Thresholds,
+    /// The KNN baseline's reference set (`--method knn`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub knn: Option<crate::knn::KnnModel>,
+    /// The learned nu-SVC (`--method svm`, `src/svm.rs`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub svm: Option<crate::svm::SvmModel>,
     pub provenance: Provenance,
 }
 
@@ -61,8 +70,11 @@ impl Default for Model {
             feature_version: FEATURE_VERSION,
             filter: FilterSettings::default(),
             segments: SegmentSettings::default(),
+            smoothing: Default::default(),
             default_method: Method::Dual,
             thresholds: Thresholds::default(),
+            knn: None,
+            svm: None,
             provenance: Provenance::default(),
         }
     }

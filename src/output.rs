@@ -114,28 +114,42 @@ pub fn positions_csv(take: &Take, original: &[u8], positions: &[Vec3]) -> Result
             .map_err(|e| Error::InvalidArgument(format!("writing CSV: {e}")))?;
         return Ok(String::from_utf8_lossy(&bytes).into_owned());
     }
+    Ok(named_csv(take, positions))
+}
+
+/// `frame,time,<Joint>X,<Joint>Y,<Joint>Z,...` in metres, y up, empty cells for missing joints: the layout
+/// footplant writes for takes it made itself (`simulate`) or read from a non-CSV file. Read back by the CSV
+/// reader.
+pub fn named_csv(take: &Take, positions: &[Vec3]) -> String {
+    use crate::take::Tracking;
+    use std::fmt::Write as _;
+    let nj = take.n_joints();
+    // State columns only when the take has inferred or missing joints (Kinect v2 streams, simulated takes).
+    let states = take.tracking.iter().any(|t| *t != Tracking::Tracked);
     let mut s = String::from("frame,time");
     for n in &take.joint_names {
         let n = n.replace([',', '"'], "_");
-        s.push_str(&format!(",{n}X,{n}Y,{n}Z"));
+        let _ = write!(s, ",{n}X,{n}Y,{n}Z");
+        if states {
+            let _ = write!(s, ",{n}State");
+        }
     }
     s.push('\n');
     for f in 0..take.n_frames() {
-        s.push_str(&format!("{f},{:.6}", take.times[f]));
+        let _ = write!(s, "{f},{:.6}", take.times[f]);
         for j in 0..nj {
             let p = positions[f * nj + j];
-            if geom::is_present(p) && take.tracking[f * nj + j] != crate::take::Tracking::Missing {
-                s.push_str(&format!(
-                    ",{},{},{}",
-                    fmt_num(p[0]),
-                    fmt_num(p[1]),
-                    fmt_num(p[2])
-                ));
+            let st = take.tracking[f * nj + j];
+            if geom::is_present(p) && st != Tracking::Missing {
+                let _ = write!(s, ",{},{},{}", fmt_num(p[0]), fmt_num(p[1]), fmt_num(p[2]));
             } else {
                 s.push_str(",,,");
+            }
+            if states {
+                let _ = write!(s, ",{}", st as u8);
             }
         }
         s.push('\n');
     }
-    Ok(s)
+    s
 }

@@ -1,0 +1,112 @@
+//! Temporal smoothing of per-sample plant probabilities: a two-state hidden Markov model (planted / not)
+//! decoded by Viterbi.
+//!
+//! Emissions are the classifier's probabilities read as scaled likelihoods (log p for planted, log(1-p) for
+//! not, p clamped to [1e-4, 1 - 1e-4]); the chance of switching state between two samples dt apart is
+//! 1 - exp(-dt / switch_time_s), so irregular takes are handled and a 120 Hz take is not smoothed more than a
+//! 30 Hz one. A single confident frame can still flip the state, a run of weak ones cannot. The evaluation
+//! (docs/evaluation.md) compares it with plain thresholding at 0.5; both are followed by the segment clean-up.
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SmoothingKind {
+    /// Planted where p > 0.5.
+    #[default]
+    Threshold,
+    /// Viterbi over the two-state HMM.
+    Hmm,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Smoothing {
+    pub kind: SmoothingKind,
+    /// Mean time between state switches the HMM assumes (seconds).
+    pub switch_time_s: f64,
+}
+
+impl Default for Smoothing {
+    fn default() -> Self {
+        Smoothing {
+            kind: SmoothingKind::Threshold,
+            switch_time_s: 0.3,
+        }
+    }
+}
+
+/// Decide planted / not per sample.
+pub fn decide(p: &[f64], times: &[f64], s: &Smoothing) -> Vec<bool> {
+    match s.kind {
+        SmoothingKind::Threshold => p.iter().map(|v| *v > 0.5).collect(),
+        SmoothingKind::Hmm => viterbi(p, times, s.switch_time_s),
+    }
+}
+
+pub fn viterbi(p: &[f64], times: &[f64], switch_time_s: f64) -> Vec<bool> {
+    let n = p.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let emit = |v: f64, planted: bool| {
+        let v = v.clamp(1e-4, 1.0 - 1e-4);
+        if planted {
+            v.ln()
+        } else {
+            (1.0 - v).ln()
+        }
+    };
+    let tau = switch_time_s.max(1e-6);
+    // score[s] = best log-probability of a path ending in state s; back[i][s] = previous state.
+    let mut score = [emit(p[0], false), emit(p[0], true)];
+    let mut back: Vec<[u8; 2]> = Vec::with_capacity(n);
+    back.push([0, 1]);
+    for i in 1..n {
+        let dt = (times[i] - times[i - 1]).max(0.0);
+        let sw = (1.0 - (-dt / tau).exp()).clamp(1e-12, 0.5);
+        let (ls, lk) = (sw.ln(), (1.0 - sw).ln());
+        let mut next = [0.0; 2];
+        let mut b = [0u8; 2];
+        for s in 0..2 {
+            let stay = score[s] + lk;
+            let come = score[1 - s] + ls;
+            if stay >= come {
+                next[s] = stay;
+                b[s] = s as u8;
+            } else {
+                next[s] = come;
+                b[s] = (1 - s) as u8;
+            }
+            next[s] += emit(p[i], s == 1);
+        }
+        score = next;
+        back.push(b);
+    }
+    let mut state = if score[1] > score[0] { 1u8 } else { 0u8 };
+    let mut out = vec![false; n];
+    for i in (0..n).rev() {
+        out[i] = state == 1;
+        state = back[i][state as usize];
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hmm_removes_isolated_weak_flips_and_keeps_confident_runs() {
+        let t: Vec<f64> = (0..40).map(|i| i as f64 / 30.0).collect();
+        let mut p = vec![0.9; 40];
+        p[10] = 0.4; // one weak dissent inside a plant
+        for v in p.iter_mut().skip(25) {
+            *v = 0.05; // a confident lift
+        }
+        let d = viterbi(&p, &t, 0.3);
+        assert!(d[..25].iter().all(|b| *b));
+        assert!(d[26..].iter().all(|b| !*b));
+        let th = decide(&p, &t, &Smoothing::default());
+        assert!(!th[10]);
+    }
+}

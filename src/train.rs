@@ -1,0 +1,147 @@
+//! Training a model from labelled takes: threshold baselines, the KNN reference set and the nu-SVM, all on the
+//! same samples.
+//!
+//! One training row per distinct sample and foot (rows repeating a sample add nothing); the label of a sample is
+//! its first frame's. Groups (for the SVM's grouped cross-validation) are given per take: use the subject, so
+//! folds never split an actor.
+
+use crate::classify::{self, Method};
+use crate::denoise::FilterSettings;
+use crate::error::{Error, Result};
+use crate::features::FeatureSet;
+use crate::model::Model;
+use crate::pipeline;
+use crate::take::Take;
+
+pub struct TrainingTake {
+    pub take: Take,
+    /// Per input frame, [left, right].
+    pub labels: [Vec<bool>; 2],
+    /// Subject or take id for grouped cross-validation.
+    pub group: u32,
+}
+
+#[derive(Clone, Debug)]
+pub struct TrainConfig {
+    pub filter: FilterSettings,
+    pub feature_set: FeatureSet,
+    pub svm: Option<crate::svm::SvmTrainOptions>,
+    /// KNN reference set size cap (None: no KNN).
+    pub knn_points: Option<usize>,
+    pub default_method: Method,
+    pub smoothing: crate::smooth::Smoothing,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            filter: FilterSettings::default(),
+            feature_set: FeatureSet::Extended,
+            svm: Some(Default::default()),
+            knn_points: Some(20_000),
+            default_method: Method::Svm,
+            smoothing: Default::default(),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct TrainReport {
+    pub samples: usize,
+    pub planted_share: f64,
+    /// Training-set accuracy of the threshold fits: height, velocity, dual.
+    pub threshold_accuracy: [f64; 3],
+    pub svm: Option<crate::svm::CvReport>,
+    pub seconds: f64,
+}
+
+/// Per-sample training rows of one take: (extended feature rows, labels, KNN vectors), both feet.
+struct Rows {
+    x: Vec<f64>,
+    y: Vec<bool>,
+    h: Vec<f64>,
+    v: Vec<f64>,
+    knn: Vec<crate::knn::Vector>,
+    groups: Vec<u32>,
+}
+
+pub fn train(takes: &[TrainingTake], cfg: &TrainConfig) -> Result<(Model, TrainReport)> {
+    let t0 = std::time::Instant::now();
+    if takes.is_empty() {
+        return Err(Error::InvalidArgument("no training takes".into()));
+    }
+    let kx = FeatureSet::Extended.n_features();
+    let mut r = Rows {
+        x: Vec::new(),
+        y: Vec::new(),
+        h: Vec::new(),
+        v: Vec::new(),
+        knn: Vec::new(),
+        groups: Vec::new(),
+    };
+    for tt in takes {
+        let a = pipeline::analyse(&tt.take, &cfg.filter)?;
+        let s = &a.samples;
+        let mut first = vec![usize::MAX; s.len()];
+        for (f, si) in s.frame_to_sample.iter().enumerate() {
+            if first[*si] == usize::MAX {
+                first[*si] = f;
+            }
+        }
+        for foot in 0..2 {
+            if tt.labels[foot].len() != tt.take.n_frames() {
+                return Err(Error::InvalidArgument(format!(
+                    "{}: {} labels for {} frames",
+                    tt.take.name(),
+                    tt.labels[foot].len(),
+                    tt.take.n_frames()
+                )));
+            }
+            let (h, v) = classify::baseline_inputs(&a.features, foot);
+            let kv = crate::knn::vectors(&a.features, &s.times, foot);
+            for i in 0..s.len() {
+                r.x.extend_from_slice(a.features.row(foot, i));
+                r.y.push(tt.labels[foot][first[i]]);
+                r.h.push(h[i]);
+                r.v.push(v[i]);
+                r.knn.push(kv[i]);
+                r.groups.push(tt.group);
+            }
+        }
+    }
+    let n = r.y.len();
+    let (thresholds, acc) = classify::fit_thresholds(&r.h, &r.v, &r.y);
+    let mut model = Model {
+        filter: cfg.filter,
+        feature_set: cfg.feature_set,
+        thresholds,
+        default_method: cfg.default_method,
+        smoothing: cfg.smoothing,
+        ..Default::default()
+    };
+    if let Some(cap) = cfg.knn_points {
+        model.knn = Some(crate::knn::KnnModel::fit(&r.knn, &r.y, 7, cap)?);
+    }
+    let mut svm_report = None;
+    if let Some(opts) = &cfg.svm {
+        let k = cfg.feature_set.n_features();
+        let x: Vec<f64> = if k == kx {
+            r.x.clone()
+        } else {
+            r.x.chunks_exact(kx)
+                .flat_map(|row| row[..k].iter().copied())
+                .collect()
+        };
+        let (m, rep) = crate::svm::train(&x, n, k, &r.y, &r.groups, opts)?;
+        model.svm = Some(m);
+        svm_report = Some(rep);
+    }
+    let report = TrainReport {
+        samples: n,
+        planted_share: r.y.iter().filter(|b| **b).count() as f64 / n.max(1) as f64,
+        threshold_accuracy: acc,
+        svm: svm_report,
+        seconds: t0.elapsed().as_secs_f64(),
+    };
+    Ok((model, report))
+}
