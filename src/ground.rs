@@ -208,7 +208,14 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
         let mut atb = nalgebra::Vector3::<f64>::zeros();
         let mut wsum = 0.0;
         for (p, r) in pts.iter().zip(&res) {
-            let w = tukey(*r, 4.685 * s);
+            // Asymmetric: a toe above the plane is often a foot in the air (swing, flight phases of a run), one
+            // below it is noise or sinking; so points above are cut off sooner and the plane settles on the
+            // stance cluster instead of between stance and flight.
+            let w = if *r > 0.0 {
+                tukey(*r, 2.0 * s)
+            } else {
+                tukey(*r, 4.685 * s)
+            };
             if w == 0.0 {
                 continue;
             }

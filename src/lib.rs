@@ -18,7 +18,7 @@ pub use error::{Error, Result};
 pub mod classify;
 pub mod denoise;
 pub mod eval;
-// pub mod experiment; (waits for simulate)
+pub mod experiment;
 pub mod features;
 pub mod ground;
 pub mod knn;
@@ -26,9 +26,10 @@ pub mod labels;
 pub mod model;
 pub mod output;
 pub mod pipeline;
-// pub mod plot;
+pub mod plot;
 pub mod sampling;
 pub mod segments;
+pub mod simulate;
 
 pub mod smooth;
 pub mod svm;

@@ -36,6 +36,12 @@ enum Cmd {
     /// Train a model (nu-SVM, KNN and threshold baselines) on labelled takes, or on clean mocap with reference
     /// labels, optionally turned into Kinect-like takes by the noise simulator.
     Train(TrainArgs),
+    /// Measure accuracy of every method on labelled takes, or run the whole evaluation protocol (--protocol).
+    Eval(EvalArgs),
+    /// Turn a clean take (e.g. CMU BVH) into a Kinect-like take with calibrated sensor noise; writes CSV.
+    Simulate(SimulateArgs),
+    /// Calibrate the Kinect noise simulator on the real recordings in a data folder.
+    CalibrateNoise(CalibrateArgs),
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -223,6 +229,63 @@ struct TrainArgs {
 enum FeaturesArg {
     Paper,
     Extended,
+}
+
+#[derive(Args)]
+struct EvalArgs {
+    /// Labelled takes (with --labels); not used with --protocol.
+    takes: Vec<PathBuf>,
+    /// Label files, one per take, or a folder (as for `train`).
+    #[arg(long, num_args = 1..)]
+    labels: Vec<PathBuf>,
+    /// Model to evaluate (default: embedded).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Run the whole protocol of docs/evaluation.md on this data folder (../shared/data): trains per fold,
+    /// evaluates held-out subjects, Bandai and real Kinect takes.
+    #[arg(long)]
+    protocol: Option<PathBuf>,
+    /// Kinect-like copies per CMU clip in the protocol.
+    #[arg(long, default_value_t = footplant::experiment::DEFAULT_SEEDS)]
+    seeds: usize,
+    /// Noise simulator parameters (default: embedded).
+    #[arg(long)]
+    noise: Option<PathBuf>,
+    /// Write the Markdown report here (protocol mode; default: stdout).
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Write one PNG per evaluated take into this folder.
+    #[arg(long)]
+    figures: Option<PathBuf>,
+    #[command(flatten)]
+    read: ReadArgs,
+}
+
+#[derive(Args)]
+struct SimulateArgs {
+    /// Clean take (e.g. CMU BVH).
+    take: PathBuf,
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Random seed (noise draw, distance and tilt).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Noise simulator parameters (default: embedded).
+    #[arg(long)]
+    noise: Option<PathBuf>,
+    /// Also write the clean take's reference labels carried over to the simulated frames (train/eval layout).
+    #[arg(long)]
+    labels: Option<PathBuf>,
+    #[command(flatten)]
+    read: ReadArgs,
+}
+
+#[derive(Args)]
+struct CalibrateArgs {
+    /// Data folder with kinect_v1/kinder_gator, kinect_v2/ucalgary, kinect_v2/khokhlova.
+    data: PathBuf,
+    #[arg(short, long)]
+    output: PathBuf,
 }
 
 /// A path argument that may be empty (`--segments` without a value).
@@ -683,6 +746,13 @@ fn labels_for(
     footplant::labels::read_labels(&labels[i], take.n_frames())
 }
 
+fn load_noise(p: &Option<PathBuf>) -> Result<footplant::simulate::NoiseParams> {
+    match p {
+        Some(p) => footplant::simulate::NoiseParams::load(p),
+        None => footplant::simulate::NoiseParams::embedded(),
+    }
+}
+
 /// Subject of a take for grouped cross-validation: the file stem up to its first '_' (CMU `02_01` -> `02`,
 /// Kinder-Gator `POSE-p565_17-...` -> `POSE-p565`, UCalgary `subject1_Seq_...` -> `subject1`).
 fn subject_of(p: &Path) -> String {
@@ -691,7 +761,11 @@ fn subject_of(p: &Path) -> String {
 
 fn cmd_train(a: TrainArgs) -> Result<()> {
     let ro = read_options(&a.read)?;
-    let noise: Option<()> = None;
+    let noise = if a.simulate > 0 {
+        Some(load_noise(&a.noise)?)
+    } else {
+        None
+    };
     let mut subjects: Vec<String> = a.takes.iter().map(|p| subject_of(p)).collect();
     subjects.sort();
     subjects.dedup();
@@ -708,17 +782,34 @@ fn cmd_train(a: TrainArgs) -> Result<()> {
             .iter()
             .position(|s| *s == subject_of(p))
             .unwrap_or(0) as u32;
-        if noise.is_none() {
-            training.push(footplant::train::TrainingTake {
+        match &noise {
+            None => training.push(footplant::train::TrainingTake {
                 take,
                 labels,
                 group,
-            });
+            }),
+            Some(np) => {
+                for (t, l) in footplant::experiment::kinect_like_with(
+                    &take,
+                    &labels,
+                    &stem(p),
+                    a.simulate,
+                    np,
+                )
+                .map_err(|e| e.in_file(p))?
+                {
+                    training.push(footplant::train::TrainingTake {
+                        take: t,
+                        labels: l,
+                        group,
+                    });
+                }
+            }
         }
         sources.push(p.display().to_string());
         Ok(format!("{} frames", 0))
     })?;
-    let mut cfg = footplant::train::TrainConfig::default();
+    let mut cfg = footplant::experiment::default_recipe();
     cfg.filter.kind = filter(a.filter);
     cfg.feature_set = match a.features {
         FeaturesArg::Paper => footplant::features::FeatureSet::Paper,
@@ -761,7 +852,10 @@ fn cmd_train(a: TrainArgs) -> Result<()> {
     pm.metrics
         .insert("train_accuracy_dual".into(), rep.threshold_accuracy[2]);
     if let Some(svm) = &rep.svm {
-        let _ = svm;
+        pm.metrics
+            .insert("svm_grouped_cv_accuracy".into(), svm.best_accuracy);
+        pm.metrics
+            .insert("svm_support_vectors".into(), svm.n_sv as f64);
     }
     pm.metrics.insert("train_seconds".into(), rep.seconds);
     pm.how_measured = format!(
@@ -785,6 +879,122 @@ fn cmd_train(a: TrainArgs) -> Result<()> {
     footplant::output::write_atomic(&a.output, model.to_json().as_bytes())
 }
 
+fn cmd_eval(a: EvalArgs) -> Result<()> {
+    use footplant::experiment;
+    if let Some(data) = &a.protocol {
+        let noise = load_noise(&a.noise)?;
+        let mut log = |m: &str| eprintln!("eval: {m}");
+        let pd = experiment::load(data, &noise, a.seeds, &mut log)?;
+        if let Some(d) = &a.figures {
+            std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
+        }
+        let res = experiment::run(&pd, a.figures.as_deref(), &mut log)?;
+        let args: Vec<String> = std::env::args().skip(1).collect();
+        let md = experiment::report(&res, &format!("footplant {}", args.join(" ")));
+        return match &a.report {
+            Some(p) => footplant::output::write_atomic(p, md.as_bytes()),
+            None => {
+                print!("{md}");
+                Ok(())
+            }
+        };
+    }
+    if a.takes.is_empty() {
+        return Err(Error::InvalidArgument(
+            "give labelled takes (with --labels) or --protocol DATA_DIR".into(),
+        ));
+    }
+    let ro = read_options(&a.read)?;
+    let model = load_model(&a.model)?;
+    let mut tallies = vec![experiment::Tally::default(); experiment::ROWS.len()];
+    let takes = a.takes.clone();
+    let mut idx = 0usize;
+    for_each_take(&a.takes, true, |p| {
+        let i = idx;
+        idx += 1;
+        let take = take::read(p, &ro)?;
+        let labels = labels_for(&a.labels, &takes, i, &take)?;
+        let et = experiment::EvalTake {
+            name: stem(p),
+            subject: subject_of(p),
+            motion: stem(p),
+            truth: footplant::eval::full_truth(&labels),
+            take,
+            full: true,
+        };
+        for (ri, row) in experiment::ROWS.iter().enumerate() {
+            if row.variant != experiment::TrainVariant::Base {
+                continue;
+            }
+            if let Ok(pred) = experiment::score_take(&model, row, &et, &mut tallies[ri]) {
+                if ri == 0 {
+                    if let Some(d) = &a.figures {
+                        std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
+                        footplant::plot::plant_figure(
+                            &d.join(format!("{}.png", stem(p))),
+                            &et,
+                            &pred,
+                            &stem(p),
+                        )?;
+                    }
+                }
+            }
+        }
+        Ok(String::new())
+    })?;
+    println!("| method | accuracy | left | right | frames x feet | onset R / P | end R / P |");
+    println!("|---|---|---|---|---|---|---|");
+    for (row, t) in experiment::ROWS.iter().zip(&tallies) {
+        let o = t.overall();
+        if o.total == 0 {
+            continue;
+        }
+        let pc = |c: &footplant::eval::Counts| format!("{:.2}", 100.0 * c.accuracy());
+        println!(
+            "| {} | {} | {} | {} | {} | {:.1} / {:.1} | {:.1} / {:.1} |",
+            row.label,
+            pc(&o),
+            pc(&t.feet[0]),
+            pc(&t.feet[1]),
+            o.total,
+            100.0 * t.onsets.recall(),
+            100.0 * t.onsets.precision(),
+            100.0 * t.ends.recall(),
+            100.0 * t.ends.precision()
+        );
+    }
+    Ok(())
+}
+
+fn cmd_simulate(a: SimulateArgs) -> Result<()> {
+    let ro = read_options(&a.read)?;
+    let noise = load_noise(&a.noise)?;
+    let clean = take::read(&a.take, &ro)?;
+    let sim = footplant::simulate::kinectify(&clean, &noise, a.seed, &Default::default())
+        .map_err(|e| e.in_file(&a.take))?;
+    let out = footplant::output::named_csv(&sim, &sim.positions);
+    if let Some(lp) = &a.labels {
+        let l = footplant::labels::reference_labels(&clean).map_err(|e| e.in_file(&a.take))?;
+        let mut s = String::from("frame,time,left,right\n");
+        let ll = footplant::simulate::resample_labels(&clean.times, &l[0], &sim.times);
+        let rr = footplant::simulate::resample_labels(&clean.times, &l[1], &sim.times);
+        for f in 0..sim.n_frames() {
+            s.push_str(&format!(
+                "{f},{:.6},{},{}\n",
+                sim.times[f], ll[f] as u8, rr[f] as u8
+            ));
+        }
+        footplant::output::write_atomic(lp, s.as_bytes())?;
+    }
+    footplant::output::write_atomic(&a.output, out.as_bytes())
+}
+
+fn cmd_calibrate(a: CalibrateArgs) -> Result<()> {
+    let (params, report) = footplant::simulate::calibrate_from_data_dir(&a.data)?;
+    eprintln!("{}", report.summary());
+    footplant::output::write_atomic(&a.output, params.to_json().as_bytes())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let res = match cli.cmd {
@@ -792,6 +1002,9 @@ fn main() -> ExitCode {
         Cmd::Info(a) => cmd_info(a),
         Cmd::Denoise(a) => cmd_denoise(a),
         Cmd::Train(a) => cmd_train(a),
+        Cmd::Eval(a) => cmd_eval(a),
+        Cmd::Simulate(a) => cmd_simulate(a),
+        Cmd::CalibrateNoise(a) => cmd_calibrate(a),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,

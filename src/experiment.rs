@@ -1,0 +1,706 @@
+//! The evaluation protocol of issue 3, run by `footplant eval --protocol DATA_DIR`.
+//!
+//! Three kinds of held-out data, never mixed with training data:
+//! 1. **CMU, Kinect-like, held-out subjects.** Every CMU clip is turned into Kinect-like takes by the
+//!    calibrated noise simulator (`simulate`), labels carried over from the reference definition on the clean
+//!    clip. Subjects are split into 4 folds; each fold's models are trained on the other folds' subjects only.
+//! 2. **Bandai-Namco, Kinect-like.** Another studio, other actors, other skeleton; never trained on (its
+//!    licence forbids shipping a model trained on it anyway). Evaluated with models trained on all CMU.
+//! 3. **Real Kinect** (Kinder-Gator, UTKinect, UCalgary, Khokhlova) under the labelling protocol of `eval`:
+//!    standing takes all planted, clearly lifted feet not planted, the support foot of a clearly lifted foot
+//!    planted. No real Kinect data is ever trained on.
+//!
+//! For (2) and (3) the SVM is the recipe of the shipped default model ([`default_recipe`]), trained here on all
+//! CMU takes; `footplant detect` without `--model` uses a model made by the same recipe and the same seeds.
+
+use crate::classify::Method;
+use crate::denoise::FilterKind;
+use crate::error::{Error, Result};
+use crate::eval::{self, Counts, EdgeCounts, RealProtocol, Truth};
+use crate::features::FeatureSet;
+use crate::model::Model;
+use crate::pipeline::{self, DetectOptions};
+use crate::smooth::SmoothingKind;
+use crate::take::{self, Take};
+use crate::train::{self, TrainConfig, TrainingTake};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Kinect-like copies per clean clip (different noise draws, distances and tilts).
+pub const DEFAULT_SEEDS: usize = 3;
+pub const FOLDS: usize = 4;
+
+/// The training recipe of the shipped model.
+pub fn default_recipe() -> TrainConfig {
+    TrainConfig::default()
+}
+
+/// A deterministic seed per (file name, copy), so every machine builds the same training set.
+pub fn seed_for(name: &str, copy: usize) -> u64 {
+    // FNV-1a.
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in name.bytes().chain((copy as u64).to_le_bytes()) {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+/// Simulator options for copy `c`: even copies carry Kinect v2-style tracking states, odd ones do not (Kinect v1
+/// files have none, so the model must also cope with glitches nobody marked).
+pub fn sim_options(c: usize) -> crate::simulate::KinectifyOptions {
+    crate::simulate::KinectifyOptions {
+        emit_states: c.is_multiple_of(2),
+        ..Default::default()
+    }
+}
+
+/// A clean clip and its Kinect-like copies, reference labels carried over.
+pub fn kinect_like(
+    clean: &Take,
+    name: &str,
+    copies: usize,
+    noise: &crate::simulate::NoiseParams,
+) -> Result<Vec<(Take, [Vec<bool>; 2])>> {
+    let labels = crate::labels::reference_labels(clean)?;
+    kinect_like_with(clean, &labels, name, copies, noise)
+}
+
+/// Kinect-like copies of a clean clip with its per-frame labels carried over (nearest clean frame). Copy `c`
+/// uses seed [`seed_for`]`(name, c)` and [`sim_options`]`(c)`: the same on every machine.
+pub fn kinect_like_with(
+    clean: &Take,
+    labels: &[Vec<bool>; 2],
+    name: &str,
+    copies: usize,
+    noise: &crate::simulate::NoiseParams,
+) -> Result<Vec<(Take, [Vec<bool>; 2])>> {
+    let mut out = Vec::with_capacity(copies);
+    for c in 0..copies {
+        let sim = crate::simulate::kinectify(clean, noise, seed_for(name, c), &sim_options(c))?;
+        let l = [
+            crate::simulate::resample_labels(&clean.times, &labels[0], &sim.times),
+            crate::simulate::resample_labels(&clean.times, &labels[1], &sim.times),
+        ];
+        out.push((sim, l));
+    }
+    Ok(out)
+}
+
+/// Kinect-like copies of one clean clip, with their labels.
+pub type Copies = Vec<(Take, [Vec<bool>; 2])>;
+
+/// One CMU clip in the protocol.
+pub struct CmuClip {
+    pub name: String,
+    pub subject: String,
+    pub motion: String,
+    pub copies: Copies,
+}
+
+pub struct EvalTake {
+    pub name: String,
+    pub subject: String,
+    pub motion: String,
+    pub take: Take,
+    pub truth: Truth,
+    /// Every frame labelled (onsets and ends are then measured).
+    pub full: bool,
+}
+
+/// CMU trial -> our motion category, from the clip table in `mocap/cmu/SOURCE.txt` (columns separated by two
+/// or more spaces: trial, category, CMU description, ...).
+fn cmu_categories(dir: &Path) -> BTreeMap<String, String> {
+    let mut m = BTreeMap::new();
+    let Ok(text) = std::fs::read_to_string(dir.join("SOURCE.txt")) else {
+        return m;
+    };
+    for line in text.lines() {
+        let cols: Vec<&str> = line
+            .split("  ")
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .collect();
+        let is_trial = |t: &str| {
+            t.split_once('_').is_some_and(|(a, b)| {
+                !a.is_empty()
+                    && !b.is_empty()
+                    && a.chars().all(|c| c.is_ascii_digit())
+                    && b.chars().all(|c| c.is_ascii_digit())
+            })
+        };
+        if cols.len() >= 3 && is_trial(cols[0]) {
+            m.insert(cols[0].to_string(), cols[1].to_string());
+        }
+    }
+    m
+}
+
+fn files(dir: &Path, pred: &dyn Fn(&str) -> bool) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(rd) = std::fs::read_dir(&d) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p
+                .file_name()
+                .map(|n| pred(&n.to_string_lossy()))
+                .unwrap_or(false)
+            {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn stem(p: &Path) -> String {
+    p.file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default()
+}
+
+/// Bandai file name `dataset-1_walk-back_tired_001.bvh` -> motion `walk-back`.
+fn bandai_motion(name: &str) -> String {
+    name.split('_').nth(1).unwrap_or("other").to_string()
+}
+
+/// Kinder-Gator `POSE-p565_17-Walk-in-place-1469182674379.csv` -> (subject p565, motion "Walk in place").
+fn kinder_gator_meta(name: &str) -> (String, String) {
+    let subject = name
+        .split('_')
+        .next()
+        .unwrap_or("")
+        .trim_start_matches("POSE-")
+        .to_string();
+    let rest = name.split_once('_').map(|x| x.1).unwrap_or(name);
+    let parts: Vec<&str> = rest.split('-').collect();
+    let motion = if parts.len() > 2 {
+        parts[1..parts.len() - 1].join(" ")
+    } else {
+        rest.to_string()
+    };
+    (subject, motion)
+}
+
+pub struct ProtocolData {
+    pub cmu: Vec<CmuClip>,
+    pub bandai: Vec<EvalTake>,
+    pub real: Vec<EvalTake>,
+}
+
+pub fn load(
+    data: &Path,
+    noise: &crate::simulate::NoiseParams,
+    copies: usize,
+    log: &mut dyn FnMut(&str),
+) -> Result<ProtocolData> {
+    let cmu_dir = data.join("mocap/cmu");
+    let cats = cmu_categories(&cmu_dir);
+    let mut cmu = Vec::new();
+    for p in files(&cmu_dir, &|n| n.ends_with(".bvh")) {
+        let name = stem(&p);
+        let clean = take::read(&p, &Default::default())?;
+        let subject = name.split('_').next().unwrap_or("").to_string();
+        let motion = cats.get(&name).cloned().unwrap_or_else(|| "other".into());
+        let copies = kinect_like(&clean, &name, copies, noise)?;
+        cmu.push(CmuClip {
+            name,
+            subject,
+            motion,
+            copies,
+        });
+    }
+    log(&format!(
+        "CMU: {} clips x {copies} Kinect-like copies",
+        cmu.len()
+    ));
+    let mut bandai = Vec::new();
+    for p in files(&data.join("mocap/bandai"), &|n| n.ends_with(".bvh")) {
+        let name = stem(&p);
+        let clean = take::read(&p, &Default::default())?;
+        for (c, (t, l)) in kinect_like(&clean, &name, 1, noise)?
+            .into_iter()
+            .enumerate()
+        {
+            bandai.push(EvalTake {
+                name: format!("{name}#{c}"),
+                subject: "bandai".into(),
+                motion: bandai_motion(&name),
+                take: t,
+                truth: eval::full_truth(&l),
+                full: true,
+            });
+        }
+    }
+    log(&format!("Bandai: {} Kinect-like takes", bandai.len()));
+    let mut real = Vec::new();
+    let kg = files(&data.join("kinect_v1/kinder_gator"), &|n| {
+        n.ends_with(".csv")
+    });
+    let ut = files(&data.join("kinect_v1/utkinect"), &|n| {
+        n.starts_with("joints_") && n.ends_with(".txt")
+    });
+    let uc = files(&data.join("kinect_v2/ucalgary"), &|n| {
+        n.contains("GeometricPositions") && n.ends_with(".csv")
+    });
+    let kh = files(&data.join("kinect_v2/khokhlova"), &|n| {
+        n.starts_with("JointsInfo") && n.ends_with(".txt")
+    });
+    for (set, p) in kg
+        .iter()
+        .map(|p| ("kinder-gator", p))
+        .chain(ut.iter().map(|p| ("utkinect", p)))
+        .chain(uc.iter().map(|p| ("ucalgary", p)))
+        .chain(kh.iter().map(|p| ("khokhlova", p)))
+    {
+        let name = stem(p);
+        let t = take::read(p, &Default::default())?;
+        let (subject, motion, proto) = match set {
+            "kinder-gator" => {
+                let (s, m) = kinder_gator_meta(&name);
+                (format!("kg-{s}"), m, RealProtocol::for_name(&name))
+            }
+            "utkinect" => (
+                format!("ut-{}", name.split('_').nth(1).unwrap_or("")),
+                "UTKinect actions".into(),
+                RealProtocol::LiftsAndSupport,
+            ),
+            "ucalgary" => {
+                let m = if name.ends_with("_N") {
+                    "UCalgary walk"
+                } else {
+                    "UCalgary limp"
+                };
+                (
+                    format!("uc-{}", name.split('_').next().unwrap_or("")),
+                    m.to_string(),
+                    RealProtocol::LiftsAndSupport,
+                )
+            }
+            _ => (
+                "khokhlova".into(),
+                "Kinect v2 walk".into(),
+                RealProtocol::LiftsAndSupport,
+            ),
+        };
+        let truth = eval::real_kinect_truth(&t, proto)?;
+        real.push(EvalTake {
+            name,
+            subject,
+            motion,
+            take: t,
+            truth,
+            full: false,
+        });
+    }
+    log(&format!("real Kinect: {} takes", real.len()));
+    Ok(ProtocolData { cmu, bandai, real })
+}
+
+/// A row of the comparison: a model (by training variant) and how it is run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TrainVariant {
+    Base,
+    NoFilter,
+    PaperFilter,
+    PaperFeatures,
+}
+
+impl TrainVariant {
+    pub const ALL: [TrainVariant; 4] = [
+        TrainVariant::Base,
+        TrainVariant::NoFilter,
+        TrainVariant::PaperFilter,
+        TrainVariant::PaperFeatures,
+    ];
+    pub fn config(self) -> TrainConfig {
+        let mut c = default_recipe();
+        match self {
+            TrainVariant::Base => {}
+            TrainVariant::NoFilter => {
+                c.filter.kind = FilterKind::None;
+                c.knn_points = None;
+            }
+            TrainVariant::PaperFilter => {
+                c.filter.kind = FilterKind::AbfPaper;
+                c.knn_points = None;
+            }
+            TrainVariant::PaperFeatures => {
+                c.feature_set = FeatureSet::Paper;
+                c.knn_points = None;
+            }
+        }
+        c
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct Row {
+    pub label: &'static str,
+    pub variant: TrainVariant,
+    pub method: Method,
+    pub smoothing: SmoothingKind,
+}
+
+pub const ROWS: [Row; 9] = [
+    Row {
+        label: "svm (abf, extended features)",
+        variant: TrainVariant::Base,
+        method: Method::Svm,
+        smoothing: SmoothingKind::Threshold,
+    },
+    Row {
+        label: "svm + hmm smoothing",
+        variant: TrainVariant::Base,
+        method: Method::Svm,
+        smoothing: SmoothingKind::Hmm,
+    },
+    Row {
+        label: "svm, no filter",
+        variant: TrainVariant::NoFilter,
+        method: Method::Svm,
+        smoothing: SmoothingKind::Threshold,
+    },
+    Row {
+        label: "svm, abf-paper filter",
+        variant: TrainVariant::PaperFilter,
+        method: Method::Svm,
+        smoothing: SmoothingKind::Threshold,
+    },
+    Row {
+        label: "svm, paper features F1-F10",
+        variant: TrainVariant::PaperFeatures,
+        method: Method::Svm,
+        smoothing: SmoothingKind::Threshold,
+    },
+    Row {
+        label: "height threshold",
+        variant: TrainVariant::Base,
+        method: Method::Height,
+        smoothing: SmoothingKind::Threshold,
+    },
+    Row {
+        label: "velocity threshold",
+        variant: TrainVariant::Base,
+        method: Method::Velocity,
+        smoothing: SmoothingKind::Threshold,
+    },
+    Row {
+        label: "height + velocity",
+        variant: TrainVariant::Base,
+        method: Method::Dual,
+        smoothing: SmoothingKind::Threshold,
+    },
+    Row {
+        label: "knn",
+        variant: TrainVariant::Base,
+        method: Method::Knn,
+        smoothing: SmoothingKind::Threshold,
+    },
+];
+
+/// Accumulated results of one row on one dataset.
+#[derive(Clone, Debug, Default)]
+pub struct Tally {
+    pub feet: [Counts; 2],
+    pub by_motion: BTreeMap<String, Counts>,
+    pub onsets: EdgeCounts,
+    pub ends: EdgeCounts,
+    pub seconds: f64,
+    pub frames: usize,
+}
+
+impl Tally {
+    pub fn overall(&self) -> Counts {
+        let mut c = self.feet[0];
+        c.add(&self.feet[1]);
+        c
+    }
+}
+
+/// Detections of one row on one take, accumulated into `tally`; returns the per-frame labels.
+pub fn score_take(
+    model: &Model,
+    row: &Row,
+    et: &EvalTake,
+    tally: &mut Tally,
+) -> Result<[Vec<bool>; 2]> {
+    let opts = DetectOptions {
+        method: Some(row.method),
+        smoothing: Some(row.smoothing),
+        ..Default::default()
+    };
+    let t0 = Instant::now();
+    let det = pipeline::detect(&et.take, model, &opts)?;
+    tally.seconds += t0.elapsed().as_secs_f64();
+    tally.frames += et.take.n_frames();
+    let c = eval::count(&det.labels, &et.truth);
+    for foot in 0..2 {
+        tally.feet[foot].add(&c[foot]);
+        tally
+            .by_motion
+            .entry(et.motion.clone())
+            .or_default()
+            .add(&c[foot]);
+        if et.full {
+            let truth: Vec<bool> = et.truth[foot].iter().map(|t| t.unwrap_or(false)).collect();
+            let e = eval::edges(&det.labels[foot], &truth, 1);
+            tally.onsets.add(&e[0]);
+            tally.ends.add(&e[1]);
+        }
+    }
+    Ok(det.labels)
+}
+
+fn training_set(
+    cmu: &[CmuClip],
+    keep: &dyn Fn(&str) -> bool,
+    subjects: &[String],
+) -> Vec<TrainingTake> {
+    let mut out = Vec::new();
+    for clip in cmu {
+        if !keep(&clip.subject) {
+            continue;
+        }
+        let g = subjects
+            .iter()
+            .position(|s| *s == clip.subject)
+            .unwrap_or(0) as u32;
+        for (t, l) in &clip.copies {
+            out.push(TrainingTake {
+                take: t.clone(),
+                labels: l.clone(),
+                group: g,
+            });
+        }
+    }
+    out
+}
+
+pub struct Results {
+    /// dataset name -> per row tallies (ROWS order)
+    pub tallies: BTreeMap<String, Vec<Tally>>,
+    pub train_seconds: Vec<f64>,
+    pub figures: Vec<PathBuf>,
+}
+
+/// Run everything. `figures`: where to write one PNG per evaluated take (None: no figures).
+pub fn run(
+    data: &ProtocolData,
+    figures: Option<&Path>,
+    log: &mut dyn FnMut(&str),
+) -> Result<Results> {
+    let mut subjects: Vec<String> = data.cmu.iter().map(|c| c.subject.clone()).collect();
+    subjects.sort();
+    subjects.dedup();
+    if subjects.len() < FOLDS {
+        return Err(Error::InvalidArgument(format!(
+            "{} CMU subjects; the protocol needs at least {FOLDS}",
+            subjects.len()
+        )));
+    }
+    let fold_of = |s: &str| subjects.iter().position(|x| x == s).unwrap_or(0) % FOLDS;
+    let mut tallies: BTreeMap<String, Vec<Tally>> = BTreeMap::new();
+    let mut train_seconds = Vec::new();
+    let mut figs = Vec::new();
+    let cmu_name = "CMU Kinect-like, held-out subjects".to_string();
+    tallies.insert(cmu_name.clone(), vec![Tally::default(); ROWS.len()]);
+    for fold in 0..FOLDS {
+        let train_takes = training_set(&data.cmu, &|s| fold_of(s) != fold, &subjects);
+        let mut models = Vec::new();
+        for v in TrainVariant::ALL {
+            let t0 = Instant::now();
+            let (m, _) = train::train(&train_takes, &v.config())?;
+            train_seconds.push(t0.elapsed().as_secs_f64());
+            models.push((v, m));
+        }
+        log(&format!(
+            "fold {}/{FOLDS}: trained {} variants on {} takes",
+            fold + 1,
+            models.len(),
+            train_takes.len()
+        ));
+        for CmuClip {
+            name,
+            subject,
+            motion,
+            copies,
+        } in &data.cmu
+        {
+            if fold_of(subject) != fold {
+                continue;
+            }
+            for (ci, (t, l)) in copies.iter().enumerate() {
+                let et = EvalTake {
+                    name: format!("{name}#{ci}"),
+                    subject: subject.clone(),
+                    motion: motion.clone(),
+                    take: t.clone(),
+                    truth: eval::full_truth(l),
+                    full: true,
+                };
+                let tl = tallies
+                    .get_mut(&cmu_name)
+                    .ok_or_else(|| Error::InvalidArgument("tally".into()))?;
+                let mut base_pred = None;
+                for (ri, row) in ROWS.iter().enumerate() {
+                    let m = &models
+                        .iter()
+                        .find(|(v, _)| *v == row.variant)
+                        .ok_or_else(|| Error::InvalidArgument("variant".into()))?
+                        .1;
+                    let pred = score_take(m, row, &et, &mut tl[ri])?;
+                    if ri == 0 {
+                        base_pred = Some(pred);
+                    }
+                }
+                if let (Some(dir), Some(pred), 0) = (figures, base_pred, ci) {
+                    let p = dir.join(format!("cmu_{name}.png"));
+                    if crate::plot::plant_figure(
+                        &p,
+                        &et,
+                        &pred,
+                        &format!("CMU {name} ({motion}), Kinect-like, held-out subject"),
+                    )
+                    .is_ok()
+                    {
+                        figs.push(p);
+                    }
+                }
+            }
+        }
+    }
+    // Models on all CMU for the other datasets.
+    let all = training_set(&data.cmu, &|_| true, &subjects);
+    let mut models = Vec::new();
+    for v in TrainVariant::ALL {
+        let t0 = Instant::now();
+        let (m, _) = train::train(&all, &v.config())?;
+        train_seconds.push(t0.elapsed().as_secs_f64());
+        models.push((v, m));
+    }
+    log("trained the all-CMU models");
+    for (dname, takes, prefix) in [
+        (
+            "Bandai Kinect-like (never trained on)",
+            &data.bandai,
+            "bandai",
+        ),
+        ("Real Kinect, unambiguous frames", &data.real, "real"),
+    ] {
+        let mut tl = vec![Tally::default(); ROWS.len()];
+        for et in takes.iter() {
+            let mut base_pred = None;
+            for (ri, row) in ROWS.iter().enumerate() {
+                let m = &models
+                    .iter()
+                    .find(|(v, _)| *v == row.variant)
+                    .ok_or_else(|| Error::InvalidArgument("variant".into()))?
+                    .1;
+                let pred = score_take(m, row, et, &mut tl[ri])?;
+                if ri == 0 {
+                    base_pred = Some(pred);
+                }
+            }
+            if let (Some(dir), Some(pred)) = (figures, base_pred) {
+                let p = dir.join(format!("{prefix}_{}.png", et.name.replace('#', "_")));
+                if crate::plot::plant_figure(&p, et, &pred, &format!("{} ({})", et.name, et.motion))
+                    .is_ok()
+                {
+                    figs.push(p);
+                }
+            }
+        }
+        tallies.insert(dname.to_string(), tl);
+        log(&format!("evaluated {dname}"));
+    }
+    Ok(Results {
+        tallies,
+        train_seconds,
+        figures: figs,
+    })
+}
+
+fn pct(c: &Counts) -> String {
+    if c.total == 0 {
+        "-".into()
+    } else {
+        format!("{:.2}", 100.0 * c.accuracy())
+    }
+}
+
+/// The report in Markdown.
+pub fn report(res: &Results, command: &str) -> String {
+    let mut s = String::new();
+    use std::fmt::Write;
+    let _ = writeln!(s, "# Evaluation\n\nProduced by:\n\n```sh\n{command}\n```\n");
+    let _ = writeln!(s, "Accuracy is the share of (frame, foot) pairs whose label equals the truth, in percent, as in the paper's tables. Onsets / ends: recall and precision of plant starts / ends within +-1 frame (fully labelled takes only). Time per frame is the whole `detect` pipeline (filter, ground, features, classifier, clean-up) in this process.\n");
+    for (dname, tl) in &res.tallies {
+        let _ = writeln!(s, "## {dname}\n");
+        let _ = writeln!(s, "| method | accuracy | left | right | frames x feet | onset R / P | end R / P | us / frame |");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+        for (row, t) in ROWS.iter().zip(tl) {
+            let o = t.overall();
+            let edges = |e: &EdgeCounts| {
+                if e.true_edges == 0 {
+                    "-".to_string()
+                } else {
+                    format!("{:.1} / {:.1}", 100.0 * e.recall(), 100.0 * e.precision())
+                }
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} | {:.1} |",
+                row.label,
+                pct(&o),
+                pct(&t.feet[0]),
+                pct(&t.feet[1]),
+                o.total,
+                edges(&t.onsets),
+                edges(&t.ends),
+                1e6 * t.seconds / t.frames.max(1) as f64
+            );
+        }
+        let _ = writeln!(s, "\nBy motion type (accuracy, %):\n");
+        let motions: Vec<&String> = tl[0].by_motion.keys().collect();
+        let _ = write!(s, "| motion | pairs |");
+        for r in ROWS.iter() {
+            let _ = write!(s, " {} |", r.label);
+        }
+        let _ = writeln!(s);
+        let _ = write!(s, "|---|---|");
+        for _ in ROWS.iter() {
+            let _ = write!(s, "---|");
+        }
+        let _ = writeln!(s);
+        for m in motions {
+            let _ = write!(s, "| {m} | {} |", tl[0].by_motion[m].total);
+            for t in tl {
+                let _ = write!(
+                    s,
+                    " {} |",
+                    t.by_motion.get(m).map(pct).unwrap_or_else(|| "-".into())
+                );
+            }
+            let _ = writeln!(s);
+        }
+        let _ = writeln!(s);
+    }
+    let mut ts = res.train_seconds.clone();
+    let med = crate::geom::median(&mut ts).unwrap_or(f64::NAN);
+    let _ = writeln!(
+        s,
+        "Training: {} models, median {:.1} s each (all variants, this machine).\n",
+        res.train_seconds.len(),
+        med
+    );
+    s
+}
