@@ -47,11 +47,15 @@ pub fn seed_for(name: &str, copy: usize) -> u64 {
     h
 }
 
-/// Simulator options for copy `c`: even copies carry Kinect v2-style tracking states, odd ones do not (Kinect v1
-/// files have none, so the model must also cope with glitches nobody marked).
+/// Simulator options for copy `c`. Copy 0 carries Kinect v2-style inferred-joint glitches and marks them; the
+/// others have none. The glitches are calibrated on the Kinect v2 stream near the sensor (feet inferred 75-92 %
+/// of frames below 1.75 m, 10 cm vertical error), and a walking clip that crosses that range in every copy
+/// made foot height useless to the classifier while real Kinect v1 takes at 2-3.5 m keep it informative
+/// (docs/evaluation.md has the measurement).
 pub fn sim_options(c: usize) -> crate::simulate::KinectifyOptions {
     crate::simulate::KinectifyOptions {
-        emit_states: c.is_multiple_of(2),
+        emit_states: c == 0,
+        tracking_states: c == 0,
         ..Default::default()
     }
 }
@@ -637,16 +641,23 @@ fn pct(c: &Counts) -> String {
     }
 }
 
+const PROTOCOL: &str = "## Protocol\n\n\
+* **CMU Kinect-like, held-out subjects**: each of the CMU clips is turned into 3 Kinect-like takes by the calibrated noise simulator (docs/noise-simulator.md), with the reference labels of the clean clip carried over (toe or ankle within 4 cm of its floor level and slower than 0.5 m/s, plants >= 0.1 s, gaps <= 0.05 s filled). Subjects are dealt into 4 folds; every model scoring a fold was trained on the other folds' subjects only.\n\
+* **Bandai Kinect-like**: the Bandai-Namco clips (another studio, other actors and skeleton), one Kinect-like copy each, labelled the same way; never trained on. Scored with models trained on all CMU clips.\n\
+* **Real Kinect, unambiguous frames** (Kinder-Gator, UTKinect, UCalgary, Khokhlova; never trained on): the standing \"Raise-your-hand\" takes have both feet planted on every frame; elsewhere a foot whose toe and ankle are both more than 10 cm above their floor levels (5-sample running median) is not planted, and in takes without flight phases the other foot, if within 5 cm, is planted (src/eval.rs). Other frames are not counted.\n\
+* Every row of a table is the whole `detect` pipeline with the named classifier; baselines and KNN are fitted on the same training takes as the SVM. \"svm\" is the shipped recipe (`footplant train --simulate 3`).\n";
+
 /// The report in Markdown.
 pub fn report(res: &Results, command: &str) -> String {
     let mut s = String::new();
     use std::fmt::Write;
-    let _ = writeln!(s, "# Evaluation\n\nProduced by:\n\n```sh\n{command}\n```\n");
-    let _ = writeln!(s, "Accuracy is the share of (frame, foot) pairs whose label equals the truth, in percent, as in the paper's tables. Onsets / ends: recall and precision of plant starts / ends within +-1 frame (fully labelled takes only). Time per frame is the whole `detect` pipeline (filter, ground, features, classifier, clean-up) in this process.\n");
+    let _ = writeln!(s, "# Evaluation\n\nProduced by (from the repository root, with the data folder beside it; about 2 minutes on 2 cores):\n\n```sh\ncargo build --release && target/release/{command}\n```\n");
+    let _ = writeln!(s, "{PROTOCOL}");
+    let _ = writeln!(s, "Accuracy is the share of (frame, foot) pairs whose label equals the truth, in percent, as in the paper's tables; *planted found* / *not-planted found* are the shares of truly planted / not planted pairs labelled so (recall of each class). Onsets / ends: recall and precision of plant starts / ends within +-1 frame (fully labelled takes only). Time per frame is the whole `detect` pipeline (filter, ground, features, classifier, clean-up) in this process.\n");
     for (dname, tl) in &res.tallies {
         let _ = writeln!(s, "## {dname}\n");
-        let _ = writeln!(s, "| method | accuracy | left | right | frames x feet | onset R / P | end R / P | us / frame |");
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(s, "| method | accuracy | left | right | planted found | not-planted found | frames x feet | onset R / P | end R / P | us / frame |");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
         for (row, t) in ROWS.iter().zip(tl) {
             let o = t.overall();
             let edges = |e: &EdgeCounts| {
@@ -656,13 +667,24 @@ pub fn report(res: &Results, command: &str) -> String {
                     format!("{:.1} / {:.1}", 100.0 * e.recall(), 100.0 * e.precision())
                 }
             };
+            let planted = o.tp + o.fn_;
+            let not_planted = o.total - planted;
+            let rate = |a: usize, b: usize| {
+                if b == 0 {
+                    "-".to_string()
+                } else {
+                    format!("{:.2}", 100.0 * a as f64 / b as f64)
+                }
+            };
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {} | {:.1} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
                 row.label,
                 pct(&o),
                 pct(&t.feet[0]),
                 pct(&t.feet[1]),
+                rate(o.tp, planted),
+                rate(not_planted - o.fp, not_planted),
                 o.total,
                 edges(&t.onsets),
                 edges(&t.ends),
@@ -694,6 +716,23 @@ pub fn report(res: &Results, command: &str) -> String {
         }
         let _ = writeln!(s);
     }
+    // The comparisons issue 3 asks about, computed from the tables above.
+    let _ = writeln!(s, "## Findings (computed from the tables above)\n");
+    let acc = |tl: &Vec<Tally>, i: usize| 100.0 * tl[i].overall().accuracy();
+    for (dname, tl) in &res.tallies {
+        let _ = writeln!(
+            s,
+            "* {dname}: the robust filter changes SVM accuracy by {:+.2} points and the paper's filter by {:+.2} (against no filter; the paper reports +6); extended vs the paper's F1-F10 features: {:+.2}; HMM vs plain thresholding: {:+.2}; best baseline: {} at {:.2}, the SVM {:+.2} from it.",
+            acc(tl, 0) - acc(tl, 2),
+            acc(tl, 3) - acc(tl, 2),
+            acc(tl, 0) - acc(tl, 4),
+            acc(tl, 1) - acc(tl, 0),
+            ROWS[5..].iter().zip(&tl[5..]).max_by(|a, b| a.1.overall().accuracy().total_cmp(&b.1.overall().accuracy())).map(|(r, _)| r.label).unwrap_or(""),
+            (5..ROWS.len()).map(|i| acc(tl, i)).fold(f64::NAN, f64::max),
+            acc(tl, 0) - (5..ROWS.len()).map(|i| acc(tl, i)).fold(f64::NAN, f64::max),
+        );
+    }
+    let _ = writeln!(s);
     let mut ts = res.train_seconds.clone();
     let med = crate::geom::median(&mut ts).unwrap_or(f64::NAN);
     let _ = writeln!(

@@ -8,13 +8,17 @@
 //! `extended` adds features meant not to depend on where the actor stood, how tall they are, or the sensor tilt
 //! (issue 3 measures each):
 //! * `toe_height_rel`, `ankle_height_rel`: heights minus that joint's own floor level (5th percentile over
-//!   the take), so a plane through the physical floor and one through the toe joints give the same value.
+//!   the take of the height after a +-67 ms running median), so a plane through the physical floor and one through the toe joints give the same value.
 //! * `toe_fwd`, `toe_lat`, `toe_up`: the toe relative to the pelvis in a body frame (up = plane normal, lateral
 //!   = hip-to-hip axis on the floor, forward = up x lateral), in leg lengths, replacing camera x/y/z.
 //! * `toe_vspeed`, `toe_hspeed`, `ankle_vspeed`, `ankle_hspeed`: speed split along / across the floor normal,
 //!   in leg lengths per second.
-//! * `toe_height_min3`: the lowest `toe_height_rel` within 3 samples either side (temporal context).
-//! * `toe_speed_med5`: the median toe speed over 5 samples (robust to single-frame jitter spikes).
+//! * `toe_height_min`: the lowest `toe_height_rel` within 0.1 s either side (temporal context).
+//! * `toe_speed_med`: the median toe speed within 0.067 s either side (robust to single-frame jitter spikes).
+//! * `toe_speed_wide`, `ankle_speed_wide`: displacement between the samples nearest 0.067 s before and after,
+//!   over their time difference, in leg lengths per second: a longer baseline than F9/F10, so white jitter
+//!   weighs less. Windows are in seconds, not samples, so a 7.5 Hz UTKinect take and a 30 Hz one see the same
+//!   span of time.
 //! * `other_toe_height_rel`: the other foot's `toe_height_rel` (one foot up usually means the other is down).
 //!
 //! When the pelvis joint coincides with the mid-hip point (a derived pelvis), the pelvis-plane normal is
@@ -28,13 +32,19 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum FeatureSet {
+    /// F1-F10 exactly as the paper defines them.
     Paper,
+    /// What the shipped SVM uses: F1-F5, F9, F10 and the extended features. F6-F8 (raw camera x, y, z of the
+    /// toe) are left out on purpose: they make the classifier depend on where the actor stood (measured:
+    /// docs/evaluation.md).
     #[default]
     Extended,
+    /// Every column computed (the feature matrix's layout; not a classifier input set).
+    All,
 }
 
 /// Bumped whenever a feature's definition changes: a model trained on other definitions is refused.
-pub const FEATURE_VERSION: u32 = 1;
+pub const FEATURE_VERSION: u32 = 2;
 
 pub const PAPER_NAMES: [&str; 10] = [
     "f1_toe_height",
@@ -49,7 +59,7 @@ pub const PAPER_NAMES: [&str; 10] = [
     "f10_ankle_speed",
 ];
 
-pub const EXTENDED_NAMES: [&str; 12] = [
+pub const EXTENDED_NAMES: [&str; 14] = [
     "toe_height_rel",
     "ankle_height_rel",
     "toe_fwd",
@@ -59,9 +69,31 @@ pub const EXTENDED_NAMES: [&str; 12] = [
     "toe_hspeed",
     "ankle_vspeed",
     "ankle_hspeed",
-    "toe_height_min3",
-    "toe_speed_med5",
+    "toe_height_min",
+    "toe_speed_med",
     "other_toe_height_rel",
+    "toe_speed_wide",
+    "ankle_speed_wide",
+];
+
+/// The shipped SVM's inputs: heights and speeds of the foot joints only, each relative to the take itself.
+/// Joint angles (F3-F5) and body-frame positions depend on how a skeleton places its knee, hip and toe joints,
+/// which differs between mocap marker skeletons and Kinect's depth-image joints; camera coordinates (F6-F8)
+/// depend on where the actor stood. The evaluation (docs/evaluation.md) measures the paper's set against this one.
+pub const EXTENDED_SVM: [&str; 13] = [
+    "toe_height_rel",
+    "ankle_height_rel",
+    "f9_toe_speed",
+    "f10_ankle_speed",
+    "toe_vspeed",
+    "toe_hspeed",
+    "ankle_vspeed",
+    "ankle_hspeed",
+    "toe_height_min",
+    "toe_speed_med",
+    "other_toe_height_rel",
+    "toe_speed_wide",
+    "ankle_speed_wide",
 ];
 
 impl FeatureSet {
@@ -69,6 +101,7 @@ impl FeatureSet {
         match self {
             FeatureSet::Paper => "paper",
             FeatureSet::Extended => "extended",
+            FeatureSet::All => "all",
         }
     }
     pub fn from_name(s: &str) -> Option<FeatureSet> {
@@ -79,7 +112,8 @@ impl FeatureSet {
     pub fn names(self) -> Vec<&'static str> {
         match self {
             FeatureSet::Paper => PAPER_NAMES.to_vec(),
-            FeatureSet::Extended => PAPER_NAMES
+            FeatureSet::Extended => EXTENDED_SVM.to_vec(),
+            FeatureSet::All => PAPER_NAMES
                 .iter()
                 .chain(EXTENDED_NAMES.iter())
                 .copied()
@@ -97,6 +131,8 @@ pub struct Features {
     pub set: FeatureSet,
     pub n: usize,
     pub k: usize,
+    /// The take's leg length (hip-knee-ankle, median; metres) that scale-free features divide by.
+    pub leg_m: f64,
     /// [left, right]
     pub feet: [Vec<f64>; 2],
 }
@@ -104,6 +140,21 @@ pub struct Features {
 impl Features {
     pub fn row(&self, foot: usize, i: usize) -> &[f64] {
         &self.feet[foot][i * self.k..(i + 1) * self.k]
+    }
+    /// Rows of the columns `set` names, row-major `n x set.n_features()`, for one foot.
+    pub fn select(&self, foot: usize, set: FeatureSet) -> Option<Vec<f64>> {
+        let have = self.set.names();
+        let cols: Vec<usize> = set
+            .names()
+            .iter()
+            .map(|w| have.iter().position(|h| h == w))
+            .collect::<Option<_>>()?;
+        let mut x = Vec::with_capacity(self.n * cols.len());
+        for i in 0..self.n {
+            let row = self.row(foot, i);
+            x.extend(cols.iter().map(|c| row[*c]));
+        }
+        Some(x)
     }
     pub fn column(&self, foot: usize, name: &str) -> Option<Vec<f64>> {
         let c = self.set.names().iter().position(|n| *n == name)?;
@@ -191,9 +242,21 @@ pub fn compute(
         .iter()
         .map(|f| (0..n).map(|i| plane.height(p(i, f.ankle))).collect())
         .collect();
+    // A joint's floor level: the 5th percentile of its height after a running median over +-0.067 s. Without
+    // the median, single-frame downward jitter and Kinect's foot-joint snaps set the level, and every height of
+    // a noisy take reads a few centimetres too high (measured in docs/evaluation.md).
     let level = |v: &Vec<f64>| {
-        let mut w = v.clone();
-        geom::quantile(&mut w, 0.05).unwrap_or(0.0)
+        let mut m: Vec<f64> = (0..v.len())
+            .map(|i| {
+                let lo = times.partition_point(|t| *t < times[i] - 0.067 - 1e-9);
+                let hi = times
+                    .partition_point(|t| *t <= times[i] + 0.067 + 1e-9)
+                    .max(lo + 1);
+                let mut w = v[lo..hi].to_vec();
+                geom::median(&mut w).unwrap_or(v[i])
+            })
+            .collect();
+        geom::quantile(&mut m, 0.05).unwrap_or(0.0)
     };
     let toe_rel: Vec<Vec<f64>> = toe_h
         .iter()
@@ -210,6 +273,12 @@ pub fn compute(
         })
         .collect();
 
+    // The matrix holds the paper's ten columns, or every column (a classifier then picks its set by name).
+    let set = if set == FeatureSet::Paper {
+        FeatureSet::Paper
+    } else {
+        FeatureSet::All
+    };
     let k = set.n_features();
     let mut out = [vec![0.0; n * k], vec![0.0; n * k]];
     for (fi, f) in feet.iter().enumerate() {
@@ -239,7 +308,7 @@ pub fn compute(
             row[7] = toe[2];
             row[8] = toe_speed[i];
             row[9] = geom::norm(ank_v[i]);
-            if set == FeatureSet::Extended {
+            if set != FeatureSet::Paper {
                 // Body frame: lateral along the hip axis projected on the floor.
                 let lat = geom::normalize(geom::sub(
                     hip_axis,
@@ -256,15 +325,30 @@ pub fn compute(
                 };
                 let (tv, th) = split(toe_v[i]);
                 let (av, ah) = split(ank_v[i]);
-                let lo = i.saturating_sub(3);
-                let hi = (i + 3).min(n - 1);
-                let min3 = toe_rel[fi][lo..=hi]
+                // Samples within a time window around i (inclusive).
+                let window = |half: f64| {
+                    let lo = times.partition_point(|t| *t < times[i] - half - 1e-9);
+                    let hi = times
+                        .partition_point(|t| *t <= times[i] + half + 1e-9)
+                        .max(lo + 1);
+                    lo..hi
+                };
+                let min_h = toe_rel[fi][window(0.1)]
                     .iter()
                     .copied()
                     .fold(f64::INFINITY, f64::min);
-                let mut win: Vec<f64> =
-                    toe_speed[i.saturating_sub(2)..=(i + 2).min(n - 1)].to_vec();
-                let med5 = geom::median(&mut win).unwrap_or(toe_speed[i]);
+                let mut win: Vec<f64> = toe_speed[window(0.067)].to_vec();
+                let med_v = geom::median(&mut win).unwrap_or(toe_speed[i]);
+                let w = window(0.067);
+                let (a, b) = (w.start, w.end - 1);
+                let wide = |j: usize| {
+                    let dt = times[b] - times[a];
+                    if dt > 0.0 {
+                        geom::dist(p(b, j), p(a, j)) / dt / leg
+                    } else {
+                        0.0
+                    }
+                };
                 let e = &mut row[10..];
                 e[0] = toe_rel[fi][i];
                 e[1] = ank_rel[fi][i];
@@ -275,9 +359,11 @@ pub fn compute(
                 e[6] = th;
                 e[7] = av;
                 e[8] = ah;
-                e[9] = min3;
-                e[10] = med5;
+                e[9] = min_h;
+                e[10] = med_v;
                 e[11] = toe_rel[1 - fi][i];
+                e[12] = wide(f.toe);
+                e[13] = wide(f.ankle);
             }
             for v in row.iter_mut() {
                 // A degenerate bone (two joints at one point) gives NaN angles; 0 keeps the classifier defined.
@@ -291,6 +377,7 @@ pub fn compute(
         set,
         n,
         k,
+        leg_m: leg,
         feet: out,
     }
 }
@@ -348,6 +435,6 @@ mod tests {
         let r = f.row(1, 1);
         let expect_f3 = geom::angle([0.0, -0.4, 0.2], [0.0, -0.4, -0.2]).to_degrees();
         assert!((r[2] - expect_f3).abs() < 1e-9);
-        assert_eq!(f.k, 22);
+        assert_eq!(f.k, 24);
     }
 }

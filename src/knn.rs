@@ -2,8 +2,9 @@
 //! of the foot relative to the body over a short window of time, and a vote of the k nearest labelled
 //! examples.
 //!
-//! Our reading: per foot and sample, the toe's body-frame position (forward, outward, up; in leg lengths, the
-//! extended features `toe_fwd`, `toe_lat`, `toe_up`) at five times -132, -66, 0, +66, +132 ms (the nearest
+//! Our reading: per foot and sample, the toe's position in a body frame standing on the floor below the pelvis
+//! (forward and outward of the pelvis, and height above the toe's own floor level; in leg lengths, from the
+//! extended features `toe_fwd`, `toe_lat`, `toe_height_rel`) at five times -132, -66, 0, +66, +132 ms (the nearest
 //! sample to each, so 30 Hz and 120 Hz takes see the same window). "Outward" mirrors the left foot's lateral
 //! axis, so both feet share one reference set. The vote is the share of planted neighbours among k = 7.
 //! Nearest neighbours come from a k-d tree (kiddo's immutable tree), see `benches/knn.rs` for the scan
@@ -21,7 +22,9 @@ pub type Vector = [f32; DIMS];
 /// The KNN window vectors of one foot, one per sample.
 pub fn vectors(f: &Features, times: &[f64], foot: usize) -> Vec<Vector> {
     let col = |n: &str| f.column(foot, n).unwrap_or_else(|| vec![0.0; f.n]);
-    let (fwd, lat, up) = (col("toe_fwd"), col("toe_lat"), col("toe_up"));
+    let (fwd, lat) = (col("toe_fwd"), col("toe_lat"));
+    // Height above the floor, in leg lengths like the other two.
+    let up: Vec<f64> = col("toe_height_rel").iter().map(|v| v / f.leg_m).collect();
     let out_sign = if foot == 0 { -1.0 } else { 1.0 };
     let n = times.len();
     (0..n)

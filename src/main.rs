@@ -777,6 +777,7 @@ fn cmd_train(a: TrainArgs) -> Result<()> {
         let i = idx;
         idx += 1;
         let take = take::read(p, &ro)?;
+        let n_frames = take.n_frames();
         let labels = labels_for(&a.labels, &takes, i, &take)?;
         let group = subjects
             .iter()
@@ -807,7 +808,7 @@ fn cmd_train(a: TrainArgs) -> Result<()> {
             }
         }
         sources.push(p.display().to_string());
-        Ok(format!("{} frames", 0))
+        Ok(format!("{} frames", n_frames))
     })?;
     let mut cfg = footplant::experiment::default_recipe();
     cfg.filter.kind = filter(a.filter);

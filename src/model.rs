@@ -49,6 +49,12 @@ pub struct Model {
     /// How per-sample probabilities become decisions before the segment clean-up.
     #[serde(default)]
     pub smoothing: crate::smooth::Smoothing,
+    /// Physical gate for the learned classifiers: a foot whose toe and ankle are both higher than this above
+    /// their floor levels is not planted, whatever the classifier says. Fitted by `train` as the 99.5th
+    /// percentile, over planted training samples, of the lower of the two heights (so it includes the
+    /// simulator's sensor noise and float); None: no gate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height_gate_m: Option<f64>,
     /// The classifier `detect` uses when `--method` is absent.
     pub default_method: Method,
     pub thresholds: Thresholds,
@@ -71,6 +77,7 @@ impl Default for Model {
             filter: FilterSettings::default(),
             segments: SegmentSettings::default(),
             smoothing: Default::default(),
+            height_gate_m: None,
             default_method: Method::Dual,
             thresholds: Thresholds::default(),
             knn: None,
@@ -162,7 +169,8 @@ impl Model {
     }
 
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).unwrap_or_default() + "\n"
+        // Compact: a model holds thousands of support-vector and KNN numbers, one per line when pretty-printed.
+        serde_json::to_string(self).unwrap_or_default() + "\n"
     }
 }
 
@@ -182,7 +190,7 @@ mod tests {
         let m = Model::default();
         let j = m.to_json();
         assert_eq!(Model::from_json(&j, "x").unwrap(), m);
-        let v2 = j.replace("\"version\": 1", "\"version\": 2");
+        let v2 = j.replace("\"version\":1", "\"version\":2");
         assert!(Model::from_json(&v2, "x")
             .unwrap_err()
             .to_string()

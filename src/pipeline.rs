@@ -42,7 +42,7 @@ pub fn analyse(take: &Take, filter: &FilterSettings) -> Result<Analysis> {
         })?;
     let ground = ground::ground(&gi, take.floor);
     let features = features::compute(
-        FeatureSet::Extended,
+        FeatureSet::All,
         &samples.times,
         &filtered,
         samples.n_joints,
@@ -155,7 +155,21 @@ pub fn detect(take: &Take, model: &Model, opts: &DetectOptions) -> Result<Detect
         smoothing.kind = k;
     }
     let analysis = analyse(take, &filter)?;
-    let scores = sample_scores(method, model, &analysis.features, &analysis.samples.times)?;
+    let mut scores = sample_scores(method, model, &analysis.features, &analysis.samples.times)?;
+    if let (Some(gate), Method::Svm | Method::Knn) = (model.height_gate_m, method) {
+        for (foot, sc) in scores.iter_mut().enumerate() {
+            let f = &analysis.features;
+            let (t, a) = (
+                f.column(foot, "toe_height_rel").unwrap_or_default(),
+                f.column(foot, "ankle_height_rel").unwrap_or_default(),
+            );
+            for (i, p) in sc.iter_mut().enumerate() {
+                if t[i].min(a[i]) > gate {
+                    *p = p.min(0.01);
+                }
+            }
+        }
+    }
     let s = &analysis.samples;
     let mut labels: [Vec<bool>; 2] = Default::default();
     let mut probs: [Vec<f64>; 2] = Default::default();

@@ -26,7 +26,7 @@
 //! `h(x) = sum_i dual_coef[i] K(s_i, x) + bias > 0` means planted whatever label order libsvm used internally.
 
 use crate::error::{Error, Result};
-use crate::features::{FeatureSet, Features, EXTENDED_NAMES, PAPER_NAMES};
+use crate::features::{FeatureSet, Features, PAPER_NAMES};
 use libsvm_rs::predict::predict_values;
 use libsvm_rs::probability::{sigmoid_predict, sigmoid_train};
 use libsvm_rs::train::svm_train;
@@ -756,7 +756,7 @@ fn default_names(k: usize) -> Vec<String> {
             .iter()
             .map(|s| s.to_string())
             .collect()
-    } else if k == PAPER_NAMES.len() + EXTENDED_NAMES.len() {
+    } else if k == FeatureSet::Extended.n_features() {
         FeatureSet::Extended
             .names()
             .iter()
@@ -1215,11 +1215,14 @@ pub mod testdata {
             }
             let f = &a.features;
             for foot in 0..2 {
+                let xs = f.select(foot, set).ok_or_else(|| {
+                    crate::Error::InvalidArgument("feature set not computed".into())
+                })?;
                 for i in 0..f.n {
                     let Some(&l) = lab[foot].get(first[i]) else {
                         continue;
                     };
-                    x.extend_from_slice(&f.row(foot, i)[..k]);
+                    x.extend_from_slice(&xs[i * k..(i + 1) * k]);
                     y.push(l);
                     g.push(ti as u32);
                 }
@@ -1454,14 +1457,15 @@ mod tests {
         for foot in 0..2 {
             for i in 0..n {
                 let mut row = x[(foot * n + i) * 10..(foot * n + i + 1) * 10].to_vec();
-                row.extend((0..12).map(|c| 1000.0 + c as f64));
+                row.extend((0..crate::features::EXTENDED_NAMES.len()).map(|c| 1000.0 + c as f64));
                 feet[foot].extend(row);
             }
         }
         let f = Features {
-            set: FeatureSet::Extended,
+            set: FeatureSet::All,
             n,
-            k: 22,
+            k: FeatureSet::All.n_features(),
+            leg_m: 0.85,
             feet,
         };
         let times: Vec<f64> = (0..n).map(|i| i as f64 / 30.0).collect();

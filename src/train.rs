@@ -38,7 +38,7 @@ impl Default for TrainConfig {
             filter: FilterSettings::default(),
             feature_set: FeatureSet::Extended,
             svm: Some(Default::default()),
-            knn_points: Some(20_000),
+            knn_points: Some(5_000),
             default_method: Method::Svm,
             smoothing: Default::default(),
         }
@@ -63,6 +63,8 @@ struct Rows {
     v: Vec<f64>,
     knn: Vec<crate::knn::Vector>,
     groups: Vec<u32>,
+    /// min(toe, ankle) height above their floor levels.
+    low: Vec<f64>,
 }
 
 pub fn train(takes: &[TrainingTake], cfg: &TrainConfig) -> Result<(Model, TrainReport)> {
@@ -70,7 +72,6 @@ pub fn train(takes: &[TrainingTake], cfg: &TrainConfig) -> Result<(Model, TrainR
     if takes.is_empty() {
         return Err(Error::InvalidArgument("no training takes".into()));
     }
-    let kx = FeatureSet::Extended.n_features();
     let mut r = Rows {
         x: Vec::new(),
         y: Vec::new(),
@@ -78,6 +79,7 @@ pub fn train(takes: &[TrainingTake], cfg: &TrainConfig) -> Result<(Model, TrainR
         v: Vec::new(),
         knn: Vec::new(),
         groups: Vec::new(),
+        low: Vec::new(),
     };
     for tt in takes {
         let a = pipeline::analyse(&tt.take, &cfg.filter)?;
@@ -98,25 +100,48 @@ pub fn train(takes: &[TrainingTake], cfg: &TrainConfig) -> Result<(Model, TrainR
                 )));
             }
             let (h, v) = classify::baseline_inputs(&a.features, foot);
+            let xs = a
+                .features
+                .select(foot, cfg.feature_set)
+                .ok_or_else(|| Error::InvalidArgument("feature set not computed".into()))?;
+            let k = cfg.feature_set.n_features();
             let kv = crate::knn::vectors(&a.features, &s.times, foot);
+            let th = a
+                .features
+                .column(foot, "toe_height_rel")
+                .unwrap_or_default();
+            let ah = a
+                .features
+                .column(foot, "ankle_height_rel")
+                .unwrap_or_default();
             for i in 0..s.len() {
-                r.x.extend_from_slice(a.features.row(foot, i));
+                r.x.extend_from_slice(&xs[i * k..(i + 1) * k]);
                 r.y.push(tt.labels[foot][first[i]]);
                 r.h.push(h[i]);
                 r.v.push(v[i]);
                 r.knn.push(kv[i]);
                 r.groups.push(tt.group);
+                r.low.push(th[i].min(ah[i]));
             }
         }
     }
     let n = r.y.len();
     let (thresholds, acc) = classify::fit_thresholds(&r.h, &r.v, &r.y);
+    let mut planted_low: Vec<f64> = r
+        .low
+        .iter()
+        .zip(&r.y)
+        .filter(|(_, y)| **y)
+        .map(|(l, _)| *l)
+        .collect();
+    let height_gate_m = crate::geom::quantile(&mut planted_low, 0.995);
     let mut model = Model {
         filter: cfg.filter,
         feature_set: cfg.feature_set,
         thresholds,
         default_method: cfg.default_method,
         smoothing: cfg.smoothing,
+        height_gate_m,
         ..Default::default()
     };
     if let Some(cap) = cfg.knn_points {
@@ -125,14 +150,14 @@ pub fn train(takes: &[TrainingTake], cfg: &TrainConfig) -> Result<(Model, TrainR
     let mut svm_report = None;
     if let Some(opts) = &cfg.svm {
         let k = cfg.feature_set.n_features();
-        let x: Vec<f64> = if k == kx {
-            r.x.clone()
-        } else {
-            r.x.chunks_exact(kx)
-                .flat_map(|row| row[..k].iter().copied())
-                .collect()
-        };
-        let (m, rep) = crate::svm::train(&x, n, k, &r.y, &r.groups, opts)?;
+        let mut opts = opts.clone();
+        opts.feature_names = cfg
+            .feature_set
+            .names()
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let (m, rep) = crate::svm::train(&r.x, n, k, &r.y, &r.groups, &opts)?;
         model.svm = Some(m);
         svm_report = Some(rep);
     }

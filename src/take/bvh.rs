@@ -313,8 +313,9 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
         raw.units_hint = Some(Units::Cmu);
     }
     raw.native_fps = Some(1.0 / frame_time);
+    // Reserve for what the header announces, capped: a corrupt "Frames:" must not allocate gigabytes up front.
     raw.positions
-        .reserve(n_frames.saturating_mul(nj).min(1 << 26));
+        .reserve(n_frames.saturating_mul(nj).min(1 << 20));
     let mut vals = vec![0.0f64; nch];
     let mut globals: Vec<(Matrix3<f64>, Vector3<f64>)> =
         vec![(Matrix3::identity(), Vector3::zeros()); nj];

@@ -1,0 +1,1198 @@
+#!/usr/bin/env python3
+"""footplant's detection pipeline re-implemented with NumPy + scikit-learn, for the side-by-side speed
+benchmark (docs/benchmark.md, run by benches/compare_sklearn.sh).
+
+Scope: a named-column Kinect v1 CSV as `footplant simulate` writes it (columns `frame`, `time` in seconds,
+`<Joint>X/Y/Z` in metres with +y up, optional `<Joint>State` 0/1/2), the same stages as `footplant detect`
+with the embedded default model:
+
+  read -> samples (rows sharing a time or repeating the previous pose are merged, src/sampling.rs) -> robust
+  adaptive bilateral filter `abf` (src/denoise.rs) -> fill gaps by linear interpolation -> ground plane (the
+  same Tukey IRLS ridge fit as src/ground.rs) -> the features the model names (src/features.rs: F1-F10 and the
+  extended ones, definitions v1 or v2) -> StandardScaler -> sklearn.svm.NuSVC (RBF) decision_function -> Platt
+  sigmoid -> height gate (src/pipeline.rs, when the model has one) -> p > 0.5 -> segment clean-up (drop plants
+  < 0.1 s, fill gaps <= 0.05 s, src/segments.rs) -> CSV `frame,time,left,right,left_p,right_p`.
+
+Not covered (footplant handles them, this script refuses or ignores them): other layouts (BVH, text, JSON), a
+file floor clip plane (`FloorClipPlane*` columns: refused), unit and up-axis conversion (metres and +y are
+checked and required), joint-map presets other than Kinect v1/v2 names.
+
+Sub-commands:
+  train   fit the sklearn model on simulated training takes (+ their label CSVs), like `footplant train`
+  detect  run the pipeline on one take and write the detect CSV (prints per-stage times with --stages)
+  check-shipped  run this pipeline with the *shipped* model's support vectors (NumPy RBF, no sklearn) and
+          compare its probabilities with a footplant detect CSV: checks that reading, filter, ground and
+          features match
+  bench   time `footplant detect` (a subprocess) and this pipeline (in this warm interpreter), alternating
+"""
+
+import argparse
+import io
+import json
+import math
+import os
+import pickle
+import re
+import statistics
+import subprocess
+import sys
+import time
+
+_T_IMPORT0 = time.perf_counter()
+try:
+    import numpy as np
+    from sklearn.preprocessing import StandardScaler
+    from sklearn.svm import NuSVC
+except ImportError as e:  # pragma: no cover - the message is the point
+    sys.stderr.write(
+        f"sklearn_pipeline.py needs NumPy and scikit-learn ({e}).\n"
+        "Install them with:  python3 -m pip install numpy scikit-learn\n"
+    )
+    sys.exit(3)
+try:  # optional: the CSV reader a scikit-learn pipeline would normally use (about 6x faster than np.loadtxt)
+    import pandas as pd
+except ImportError:
+    pd = None
+IMPORT_SECONDS = time.perf_counter() - _T_IMPORT0
+READER = "pandas.read_csv" if pd is not None else "numpy.loadtxt"
+
+# -----------------------------------------------------------------------------------------------------------
+# Reading
+# -----------------------------------------------------------------------------------------------------------
+
+MISSING, INFERRED, TRACKED = 0, 1, 2
+
+# Role -> accepted joint names (Kinect v1 first, then v2/Azure spellings), compared case-insensitively.
+ROLE_NAMES = {
+    "pelvis": ["hipcenter", "spinebase", "pelvis"],
+    "left_hip": ["hipleft"],
+    "left_knee": ["kneeleft"],
+    "left_ankle": ["ankleleft"],
+    "left_toe": ["footleft"],
+    "right_hip": ["hipright"],
+    "right_knee": ["kneeright"],
+    "right_ankle": ["ankleright"],
+    "right_toe": ["footright"],
+}
+
+_AXIS = re.compile(r"^(.*?)[ _.]?([xyz])$", re.IGNORECASE)
+_STATE = re.compile(r"^(.*?)[ _.]?state$", re.IGNORECASE)
+
+
+class Take:
+    """times (nf,), positions (nf, nj, 3) metres +y up with NaN where missing, tracking (nf, nj) 0/1/2."""
+
+    def __init__(self, times, positions, tracking, names, roles):
+        self.times = times
+        self.positions = positions
+        self.tracking = tracking
+        self.names = names
+        self.roles = roles
+
+
+def _parse_numbers(body, ncols):
+    # Empty cells are missing joints: make them "nan" so NumPy's C parser takes the whole block at once.
+    body = body.replace("\r", "")
+    body = body.replace(",,", ",nan,").replace(",,", ",nan,")
+    body = body.replace(",\n", ",nan\n")
+    if body.endswith(","):
+        body += "nan"
+    data = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2, dtype=np.float64)
+    if data.shape[1] != ncols:
+        raise ValueError(f"{data.shape[1]} columns in the rows, {ncols} in the header")
+    return data
+
+
+def read_csv_matrix(path):
+    """(header, float matrix with NaN for empty cells): pandas' C reader when installed, else NumPy's."""
+    if pd is not None:
+        df = pd.read_csv(path, dtype=np.float64, skipinitialspace=True)
+        return [str(c) for c in df.columns], df.to_numpy(dtype=np.float64)
+    with open(path, encoding="utf-8") as f:
+        header = f.readline().strip().split(",")
+        body = f.read()
+    return header, _parse_numbers(body, len(header))
+
+
+def read_take(path):
+    header, data = read_csv_matrix(path)
+    lower = [h.strip().lower() for h in header]
+    if any(h.startswith("floorclipplane") for h in lower):
+        raise ValueError(f"{path}: file floor clip planes are not implemented in this re-implementation")
+    if "time" not in lower:
+        raise ValueError(f"{path}: needs a `time` column in seconds")
+    nf = data.shape[0]
+    joints = {}  # name -> {axis: col, 'state': col}
+    order = []
+    for c, h in enumerate(header):
+        h = h.strip()
+        m = _STATE.match(h)
+        if m and m.group(1):
+            joints.setdefault(m.group(1), {})["state"] = c
+            continue
+        m = _AXIS.match(h)
+        if m and m.group(1) and h.lower() not in ("frame", "time"):
+            name = m.group(1)
+            if name not in joints:
+                joints[name] = {}
+            if name not in order:
+                order.append(name)
+            joints[name][m.group(2).lower()] = c
+    names = [n for n in order if all(a in joints[n] for a in "xyz")]
+    nj = len(names)
+    pos = np.empty((nf, nj, 3))
+    trk = np.full((nf, nj), TRACKED, dtype=np.int8)
+    for j, n in enumerate(names):
+        for a, ax in enumerate("xyz"):
+            pos[:, j, a] = data[:, joints[n][ax]]
+        if "state" in joints[n]:
+            s = data[:, joints[n]["state"]]
+            trk[:, j] = np.where(np.isnan(s), TRACKED, s).astype(np.int8)
+    # Missing: NaN, exactly (0,0,0), or state 0.
+    zero = np.all(pos == 0.0, axis=2)
+    miss = np.isnan(pos).any(axis=2) | zero | (trk == MISSING)
+    pos[miss] = np.nan
+    trk[miss] = MISSING
+    if np.isinf(pos).any():
+        raise ValueError(f"{path}: infinite coordinate")
+    low = {n.lower(): j for j, n in enumerate(names)}
+    roles = {}
+    for role, cands in ROLE_NAMES.items():
+        for c in cands:
+            if c in low:
+                roles[role] = low[c]
+                break
+        else:
+            raise ValueError(f"{path}: no joint for role {role}")
+    # Units and up axis: this re-implementation handles metres, +y up only (footplant detects both).
+    top = pos[:, roles["pelvis"]]
+    d = np.concatenate([top - pos[:, roles["left_ankle"]], top - pos[:, roles["right_ankle"]]])
+    acc = np.nansum(d, axis=0)
+    if not (np.argmax(np.abs(acc)) == 1 and acc[1] > 0):
+        raise ValueError(f"{path}: the skeleton's up axis is not +y; not implemented here")
+    legs = []
+    for s in ("left", "right"):
+        h, k, a = (pos[:, roles[f"{s}_{p}"]] for p in ("hip", "knee", "ankle"))
+        legs.append(np.linalg.norm(h - k, axis=1) + np.linalg.norm(k - a, axis=1))
+    leg = np.nanmedian(np.concatenate(legs))
+    if not (0.2 < leg < 2.0):
+        raise ValueError(f"{path}: leg length {leg:.3f} is not metres; other units are not implemented here")
+    _mask_calibration_first_frame(pos, trk)
+    times = data[:, lower.index("time")].copy()
+    times -= times[0]
+    if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
+        raise ValueError(f"{path}: time must be finite and non-decreasing")
+    return Take(times, pos, trk, names, roles)
+
+
+def _mask_calibration_first_frame(pos, trk):
+    nf = pos.shape[0]
+    if nf < 4:
+        return
+    step = np.linalg.norm(pos[1:] - pos[:-1], axis=2)  # (nf-1, nj), NaN where either is missing
+    step = np.where(np.isnan(step), -np.inf, step).max(axis=1)
+    step = np.maximum(step, 0.0)  # a frame pair with no joint present counts 0, as in footplant
+    first = step[0]
+    typical = float(np.median(step[1:])) if nf > 2 else 0.0
+    if first > 0.25 and first > 10.0 * typical:
+        pos[0] = np.nan
+        trk[0] = MISSING
+
+
+# -----------------------------------------------------------------------------------------------------------
+# Samples (src/sampling.rs)
+# -----------------------------------------------------------------------------------------------------------
+
+
+class Samples:
+    def __init__(self, times, positions, tracking, frame_to_sample, ends):
+        self.times = times
+        self.positions = positions
+        self.tracking = tracking
+        self.frame_to_sample = frame_to_sample
+        self.ends = ends  # time of each sample's last row
+
+
+def make_samples(take):
+    t, p, s = take.times, take.positions, take.tracking
+    nf = len(t)
+    same_time = np.zeros(nf, dtype=bool)
+    same_pose = np.zeros(nf, dtype=bool)
+    if nf > 1:
+        same_time[1:] = t[1:] == t[:-1]
+        a, b = p[1:], p[:-1]
+        pa, pb = ~np.isnan(a).any(axis=2), ~np.isnan(b).any(axis=2)
+        eq = (pa == pb) & (~pa | np.all(a == b, axis=2))
+        same_pose[1:] = eq.all(axis=1) & (pa.any(axis=1))
+    join = same_time | same_pose
+    # footplant compares the time with the run's *first* row; that differs from "same as the previous row"
+    # only after a row that joined by pose, which the exact loop below handles (rare: never in simulated
+    # takes).
+    odd = np.flatnonzero(same_time & ~same_pose)
+    if len(odd):
+        start = np.maximum.accumulate(np.where(~join, np.arange(nf), 0))
+        for f in odd:
+            if t[f] != t[start[f - 1]]:
+                join[f] = False
+                start = np.maximum.accumulate(np.where(~join, np.arange(nf), 0))
+    new = ~join
+    new[0] = True
+    f2s = np.cumsum(new) - 1
+    if new.all():
+        return Samples(t.copy(), p.copy(), s.copy(), f2s, t.copy())
+    ns = f2s[-1] + 1
+    present = ~np.isnan(p).any(axis=2)
+    cnt = np.zeros((ns, p.shape[1]))
+    np.add.at(cnt, f2s, present)
+    acc = np.zeros((ns, p.shape[1], 3))
+    np.add.at(acc, f2s, np.where(present[..., None], p, 0.0))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        pos = np.where(cnt[..., None] > 0, acc / cnt[..., None], np.nan)
+    trk = np.zeros((ns, p.shape[1]), dtype=np.int8)
+    np.maximum.at(trk, f2s, np.where(present, s, MISSING).astype(np.int8))
+    ends = np.zeros(ns)
+    np.maximum.at(ends, f2s, t)
+    return Samples(t[new], pos, trk, f2s, ends)
+
+
+# -----------------------------------------------------------------------------------------------------------
+# Robust adaptive bilateral filter `abf` (src/denoise.rs), vectorised over samples and joints
+# -----------------------------------------------------------------------------------------------------------
+
+
+def noise_sigma(pos):
+    """Per-joint 3D noise: per axis 1.4826 MAD of second differences / sqrt 6, in quadrature; NaN when < 5."""
+    d2 = pos[:-2] - 2.0 * pos[1:-1] + pos[2:]  # (n-2, nj, 3), NaN unless all three present
+    ok = ~np.isnan(d2).any(axis=2)
+    nj = pos.shape[1]
+    per_axis = np.full((nj, 3), np.nan)
+    if ok.all():
+        med = np.median(d2, axis=0)
+        per_axis = np.median(np.abs(d2 - med), axis=0)
+    else:
+        for j in range(nj):
+            v = d2[ok[:, j], j]
+            if len(v):
+                med = np.median(v, axis=0)
+                per_axis[j] = np.median(np.abs(v - med), axis=0)
+    per_axis = 1.4826 * per_axis / math.sqrt(6.0)
+    sn = np.sqrt((per_axis**2).sum(axis=1))
+    sn[ok.sum(axis=0) < 5] = np.nan
+    return sn
+
+
+def abf(samples, radius=3, inferred_weight=0.3):
+    p, trk, t = samples.positions, samples.tracking, samples.times
+    n, nj, _ = p.shape
+    out = p.copy()
+    if n < 2:
+        return out
+    r = max(radius, 1)
+    mdt = max(float(np.median(np.diff(t))), 1e-9)
+    present = (trk != MISSING) & ~np.isnan(p).any(axis=2)
+    sn = noise_sigma(p)
+    sn = np.maximum(np.where(np.isnan(sn), 0.01, sn), 0.001)
+    # sigma_d = 2 sigma_n and the similarity's sigma_u = 2 sigma_n: one Gaussian of the distance serves both.
+    inv2s = 1.0 / (2.0 * (2.0 * sn) ** 2)
+    # Missing values are put 1 km away: their Gaussian weight underflows to exactly 0, with no masking needed.
+    big = 1e3
+    q = np.where(present[..., None], p, big)
+    qp = np.full((n + 2 * r, nj, 3), big)
+    qp[r : r + n] = q
+    pres = np.zeros((n + 2 * r, nj), dtype=bool)
+    pres[r : r + n] = present
+    wp = np.zeros((n + 2 * r, nj))
+    wp[r : r + n] = np.where(trk == TRACKED, 1.0, np.where(trk == INFERRED, inferred_weight, 0.0))
+    tp = np.zeros(n + 2 * r)
+    tp[r : r + n] = t
+    diff, gd = {}, {}
+    for d in range(-r, r + 1):
+        if d:
+            diff[d] = qp[r + d : r + d + n] - q
+            gd[d] = np.exp(-np.einsum("ijk,ijk->ij", diff[d], diff[d]) * inv2s)
+    # sigma_t from the similarity s = mean over r of U(i, j, r), U = mean over the present of i-r, i+r.
+    sim_acc = np.zeros((n, nj))
+    sim_k = np.zeros((n, nj))
+    for rr in range(1, r + 1):
+        k = pres[r - rr : r - rr + n].astype(np.float64) + pres[r + rr : r + rr + n]
+        fin = k > 0
+        sim_acc += np.where(fin, (gd[-rr] + gd[rr]) / np.maximum(k, 1.0), 0.0)
+        sim_k += fin
+    sim = np.where(sim_k > 0, sim_acc / np.maximum(sim_k, 1.0), 0.0)
+    sigma_t = 0.5 + (r - 0.5) * sim
+    inv2st = 1.0 / (2.0 * sigma_t * sigma_t)
+    acc = np.zeros((n, nj, 3))
+    wsum = np.ones((n, nj))  # the centre: weight 1, offset 0
+    for d in range(-r, r + 1):
+        if d:
+            dt = (tp[r + d : r + d + n] - t) / mdt
+            g = wp[r + d : r + d + n] * np.exp(-(dt * dt)[:, None] * inv2st) * gd[d]
+            acc += g[..., None] * diff[d]
+            wsum += g
+    good = present & np.isfinite(wsum) & (wsum > 0)
+    filt = p + acc / wsum[..., None]
+    out[good] = filt[good]
+    return out
+
+
+def fill_missing(times, pos):
+    n, nj, _ = pos.shape
+    miss = np.isnan(pos).any(axis=2)
+    for j in np.flatnonzero(miss.any(axis=0)):
+        ok = ~miss[:, j]
+        if not ok.any():
+            continue
+        for a in range(3):
+            pos[miss[:, j], j, a] = np.interp(times[miss[:, j]], times[ok], pos[ok, j, a])
+    return pos
+
+
+# -----------------------------------------------------------------------------------------------------------
+# Ground plane (src/ground.rs): skeleton up, lower toe per sample, Tukey IRLS ridge fit of height on the floor
+# coordinates
+# -----------------------------------------------------------------------------------------------------------
+
+
+def _normalize(v):
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(n > 0, v / n, 0.0)
+
+
+def _mad_sigma(v):
+    v = v[np.isfinite(v)]
+    if len(v) == 0:
+        return None
+    m = np.median(v)
+    return float(np.median(np.abs(v - m)) * 1.4826)
+
+
+def _tukey(r, c):
+    x = r / c
+    t = 1.0 - x * x
+    return np.where(np.abs(x) >= 1.0, 0.0, t * t)
+
+
+def ground_plane(pos, roles):
+    """(normal, d): height(p) = normal . p + d."""
+    pel, al, ar = pos[:, roles["pelvis"]], pos[:, roles["left_ankle"]], pos[:, roles["right_ankle"]]
+    ok = ~(np.isnan(pel).any(1) | np.isnan(al).any(1) | np.isnan(ar).any(1))
+    acc = _normalize(pel[ok] - 0.5 * (al[ok] + ar[ok])).sum(axis=0)
+    u = _normalize(acc)
+    if not np.linalg.norm(u) > 0.5:
+        u = np.array([0.0, 1.0, 0.0])
+    a = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    e1 = _normalize(np.cross(u, a))
+    e2 = np.cross(u, e1)
+    tl, tr = pos[:, roles["left_toe"]], pos[:, roles["right_toe"]]
+    okl, okr = ~np.isnan(tl).any(1), ~np.isnan(tr).any(1)
+
+    def lower(normal, d):
+        hl, hr = tl @ normal + d, tr @ normal + d
+        pick_l = okl & (~okr | (hl <= hr))
+        pts = np.where(pick_l[:, None], tl, tr)
+        return pts[okl | okr]
+
+    first = lower(u, 0.0)
+    heights = first @ u
+    if len(first) < 10:
+        base = float(np.quantile(heights, 0.05)) if len(heights) else 0.0
+        return u, -base
+    m = first.mean(axis=0)
+    c = np.array([float(np.quantile(heights, 0.2)), 0.0, 0.0])
+
+    def to_plane(c):
+        nrm = u - e1 * c[1] - e2 * c[2]
+        ln = np.linalg.norm(nrm)
+        d = -(c[0] - c[1] * (e1 @ m) - c[2] * (e2 @ m))
+        return nrm / ln, d / ln
+
+    ridge = 0.25 * 0.25
+    for _ in range(12):
+        nrm, d = to_plane(c)
+        pts = lower(nrm, d)
+        res = pts @ nrm + d
+        s = _mad_sigma(res)
+        s = max(0.01 if s is None else s, 0.01)
+        w = np.where(res > 0, _tukey(res, 2.0 * s), _tukey(res, 4.685 * s))
+        keep = w != 0.0
+        w, p = w[keep], pts[keep]
+        wsum = w.sum()
+        if wsum <= 0:
+            break
+        q = p - m
+        rows = np.stack([np.ones(len(p)), q @ e1, q @ e2], axis=1)
+        ata = (rows * w[:, None]).T @ rows
+        atb = (rows * w[:, None]).T @ (p @ u)
+        ata[1, 1] += wsum * ridge
+        ata[2, 2] += wsum * ridge
+        try:
+            sol = np.linalg.solve(ata, atb)
+        except np.linalg.LinAlgError:
+            break
+        if not np.all(np.isfinite(sol)):
+            break
+        c = sol
+    return to_plane(c)
+
+
+# -----------------------------------------------------------------------------------------------------------
+# Features (src/features.rs, extended set: F1-F10 + 12)
+# -----------------------------------------------------------------------------------------------------------
+
+# Column names as in the model file: F1-F10 and the extended features, whose definitions have a version
+# (src/features.rs FEATURE_VERSION). v1 has 12 extended features (22 columns); v2 replaces the sample-count
+# windows by time windows, takes floor levels after a running median and adds two wide-baseline speeds (24
+# columns; the shipped model may use a subset). `features()` computes whichever columns the model names.
+PAPER = [
+    "f1_toe_height",
+    "f2_ankle_height",
+    "f3_knee_angle",
+    "f4_thigh_pelvis_angle",
+    "f5_ankle_angle",
+    "f6_toe_x",
+    "f7_toe_y",
+    "f8_toe_z",
+    "f9_toe_speed",
+    "f10_ankle_speed",
+]
+EXTENDED_V1 = PAPER + [
+    "toe_height_rel",
+    "ankle_height_rel",
+    "toe_fwd",
+    "toe_lat",
+    "toe_up",
+    "toe_vspeed",
+    "toe_hspeed",
+    "ankle_vspeed",
+    "ankle_hspeed",
+    "toe_height_min3",
+    "toe_speed_med5",
+    "other_toe_height_rel",
+]
+EXTENDED_V2 = PAPER + [
+    "toe_height_rel",
+    "ankle_height_rel",
+    "toe_fwd",
+    "toe_lat",
+    "toe_up",
+    "toe_vspeed",
+    "toe_hspeed",
+    "ankle_vspeed",
+    "ankle_hspeed",
+    "toe_height_min",
+    "toe_speed_med",
+    "other_toe_height_rel",
+    "toe_speed_wide",
+    "ankle_speed_wide",
+]
+KNOWN = {1: EXTENDED_V1, 2: EXTENDED_V2}
+COLUMNS = set(EXTENDED_V1) | set(EXTENDED_V2)  # a model may use any subset, in any order
+
+
+def _dot(a, b):
+    return np.einsum("ij,ij->i", a, b)
+
+
+def _angle_deg(a, b):
+    na, nb = np.linalg.norm(a, axis=1), np.linalg.norm(b, axis=1)
+    ok = (na > 0) & (nb > 0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.clip(_dot(a, b) / (na * nb), -1.0, 1.0)
+    return np.where(ok, np.degrees(np.arccos(c)), np.nan)
+
+
+def _speeds(times, p):
+    n = len(times)
+    a = np.concatenate([[0], np.arange(n - 1)])
+    b = np.concatenate([[min(1, n - 1)], np.arange(1, n)])
+    dt = times[b] - times[a]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        v = (p[b] - p[a]) / dt[:, None]
+    return np.where((dt > 0)[:, None], v, 0.0)
+
+
+def _window(v, lo, hi, fill):
+    """Stack v[i+lo..=i+hi] as columns, padded with `fill`."""
+    n = len(v)
+    pad = np.concatenate([np.full(-lo, fill), v, np.full(hi, fill)])
+    return np.stack([pad[k : k + n] for k in range(hi - lo + 1)], axis=1)
+
+
+def _time_windows(times, half):
+    """v2: per sample the samples within +-half seconds (inclusive, 1e-9 s slack), as index ranges lo..hi."""
+    lo = np.searchsorted(times, times - half - 1e-9, side="left")
+    hi = np.maximum(np.searchsorted(times, times + half + 1e-9, side="right"), lo + 1)
+    return lo, hi
+
+
+def _gather(v, lo, hi, fill):
+    width = int((hi - lo).max())
+    idx = lo[:, None] + np.arange(width)[None, :]
+    ok = idx < hi[:, None]
+    return np.where(ok, v[np.minimum(idx, len(v) - 1)], fill), hi - lo
+
+
+def _window_median(v, lo, hi):
+    g, cnt = _gather(v, lo, hi, np.inf)
+    g = np.sort(g, axis=1)
+    a = np.take_along_axis(g, ((cnt - 1) // 2)[:, None], axis=1)[:, 0]
+    b = np.take_along_axis(g, (cnt // 2)[:, None], axis=1)[:, 0]
+    return a + (b - a) * 0.5
+
+
+def features(times, pos, roles, normal, d, names=EXTENDED_V2):
+    """Per foot (left, right) an (n, len(names)) matrix of the named columns. Names of the v1 set (22 columns,
+    `toe_height_min3`, `toe_speed_med5`) select v1's floor level as well."""
+    n = len(times)
+    level_v1 = "toe_height_min3" in names or "toe_speed_med5" in names
+    P = lambda role: pos[:, roles[role]]  # noqa: E731
+    feet = [
+        (P("left_hip"), P("left_knee"), P("left_ankle"), P("left_toe")),
+        (P("right_hip"), P("right_knee"), P("right_ankle"), P("right_toe")),
+    ]
+    hc = P("pelvis")
+    up = normal
+    legs = np.concatenate(
+        [np.linalg.norm(h - k, axis=1) + np.linalg.norm(k - a, axis=1) for h, k, a, _ in feet]
+    )
+    legs = legs[np.isfinite(legs)]
+    leg = float(np.median(legs)) if len(legs) else 0.0
+    if not leg > 1e-3:
+        leg = 0.8
+    toe_h = [f[3] @ normal + d for f in feet]
+    ank_h = [f[2] @ normal + d for f in feet]
+
+    w_med = _time_windows(times, 0.067)
+
+    def level(v):
+        # A joint's floor level: the 5th percentile of its height after a running median over +-0.067 s (since
+        # FEATURE_VERSION 2; v1 took the 5th percentile of the raw heights).
+        if level_v1:
+            m = v[np.isfinite(v)]
+        else:
+            m = _window_median(v, *w_med)
+            m = m[np.isfinite(m)]
+        return float(np.quantile(m, 0.05)) if len(m) else 0.0
+
+    toe_rel = [h - level(h) for h in toe_h]
+    ank_rel = [h - level(h) for h in ank_h]
+    hl, hr = feet[0][0], feet[1][0]
+    pn = np.cross(hl - hc, hr - hc)
+    hip_axis = hr - hl
+    degenerate = np.linalg.norm(pn, axis=1) < 1e-6 * np.maximum(_dot(hip_axis, hip_axis), 1e-12)
+    if degenerate.any():
+        pn = np.where(degenerate[:, None], np.cross(hip_axis, up), pn)
+    lat = _normalize(hip_axis - np.outer(hip_axis @ up, up))
+    fwd = np.cross(up, lat)
+    want = set(names)
+    if any(c in want for c in ("toe_height_min", "toe_speed_med", "toe_speed_wide", "ankle_speed_wide")):
+        w1 = _time_windows(times, 0.1)
+        w2 = _time_windows(times, 0.067)
+    out = []
+    for fi, (hip, knee, ankle, toe) in enumerate(feet):
+        toe_v = _speeds(times, toe)
+        ank_v = _speeds(times, ankle)
+        toe_speed = np.linalg.norm(toe_v, axis=1)
+        thigh, shank, foot = knee - hip, ankle - knee, toe - ankle
+        rel = toe - hc
+        tv = toe_v @ up
+        av = ank_v @ up
+        col = {}
+        col["f1_toe_height"] = toe_h[fi]
+        col["f2_ankle_height"] = ank_h[fi]
+        col["f3_knee_angle"] = _angle_deg(thigh, shank)
+        col["f4_thigh_pelvis_angle"] = _angle_deg(thigh, pn)
+        col["f5_ankle_angle"] = _angle_deg(shank, foot)
+        col["f6_toe_x"], col["f7_toe_y"], col["f8_toe_z"] = toe[:, 0], toe[:, 1], toe[:, 2]
+        col["f9_toe_speed"] = toe_speed
+        col["f10_ankle_speed"] = np.linalg.norm(ank_v, axis=1)
+        col["toe_height_rel"] = toe_rel[fi]
+        col["ankle_height_rel"] = ank_rel[fi]
+        col["toe_fwd"] = _dot(rel, fwd) / leg
+        col["toe_lat"] = _dot(rel, lat) / leg
+        col["toe_up"] = (rel @ up) / leg
+        col["toe_vspeed"] = tv / leg
+        col["toe_hspeed"] = np.linalg.norm(toe_v - np.outer(tv, up), axis=1) / leg
+        col["ankle_vspeed"] = av / leg
+        col["ankle_hspeed"] = np.linalg.norm(ank_v - np.outer(av, up), axis=1) / leg
+        col["other_toe_height_rel"] = toe_rel[1 - fi]
+        if "toe_height_min3" in want:  # v1: 3 samples either side
+            col["toe_height_min3"] = _window(toe_rel[fi], -3, 3, np.inf).min(axis=1)
+        if (
+            "toe_speed_med5" in want
+        ):  # v1: median of 5 samples (fewer at the ends: the median of what is there)
+            med = np.median(_window(toe_speed, -2, 2, 0.0), axis=1)
+            for i in list(range(min(2, n))) + list(range(max(n - 2, 2), n)):
+                med[i] = np.median(toe_speed[max(i - 2, 0) : min(i + 2, n - 1) + 1])
+            col["toe_speed_med5"] = med
+        if "toe_height_min" in want:  # v2: within 0.1 s either side
+            g, _ = _gather(toe_rel[fi], *w1, np.inf)
+            col["toe_height_min"] = g.min(axis=1)
+        if "toe_speed_med" in want:  # v2: median within 0.067 s either side
+            col["toe_speed_med"] = _window_median(toe_speed, *w2)
+        if "toe_speed_wide" in want or "ankle_speed_wide" in want:
+            a, b = w2[0], w2[1] - 1
+            dt = times[b] - times[a]
+            for name, p in (("toe_speed_wide", toe), ("ankle_speed_wide", ankle)):
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    v = np.linalg.norm(p[b] - p[a], axis=1) / dt / leg
+                col[name] = np.where(dt > 0, v, 0.0)
+        X = np.column_stack([col[c] for c in names])
+        X[~np.isfinite(X)] = 0.0
+        out.append(X)
+    return out
+
+
+# -----------------------------------------------------------------------------------------------------------
+# Analysis, classification, clean-up, output
+# -----------------------------------------------------------------------------------------------------------
+
+
+def analyse(take, names):
+    s = make_samples(take)
+    filt = abf(s)
+    filt = fill_missing(s.times, filt)
+    normal, d = ground_plane(filt, take.roles)
+    f = features(s.times, filt, take.roles, normal, d, names)
+    return s, f
+
+
+def sigmoid_predict(h, a, b):
+    fapb = h * a + b
+    e = np.exp(-np.abs(fapb))
+    return np.where(fapb >= 0, e / (1.0 + e), 1.0 / (1.0 + e))
+
+
+def _spans(lab):
+    x = np.concatenate([[False], lab, [False]]).astype(np.int8)
+    dx = np.diff(x)
+    return np.flatnonzero(dx == 1), np.flatnonzero(dx == -1) - 1
+
+
+def clean_spans(labels, starts, ends, min_plant=0.1, max_gap=0.05):
+    d = np.diff(starts)
+    d = d[d > 0]
+    dt = float(np.median(d)) if len(d) else 1.0 / 30.0
+    out = labels.copy()
+    eps = 1e-6
+    a, b = _spans(labels)
+    short = ends[b] - starts[a] + dt < min_plant - eps
+    for s, e in zip(a[short], b[short], strict=True):
+        out[s : e + 1] = False
+    a, b = _spans(out)
+    if len(a) > 1:
+        gap_end, gap_start = b[:-1], a[1:]
+        fill = starts[gap_start] - ends[gap_end] - dt <= max_gap + eps
+        for s, e in zip(gap_end[fill], gap_start[fill], strict=True):
+            out[s:e] = True
+    return out
+
+
+def write_detect_csv(path, times, labels, probs):
+    lines = ["frame,time,left,right,left_p,right_p"]
+    ll, rl = labels[0].astype(np.int8).tolist(), labels[1].astype(np.int8).tolist()
+    lp, rp = probs[0].tolist(), probs[1].tolist()
+    tt = times.tolist()
+    # %-formatting of whole tuples: the fastest pure-Python way to write 11,000 rows.
+    fmt = "%d,%.6f,%d,%d,%.4f,%.4f"
+    lines += [fmt % row for row in zip(range(len(tt)), tt, ll, rl, lp, rp, strict=True)]  # noqa: UP031
+    tmp = path + ".tmp"
+    with open(tmp, "w") as f:
+        f.write("\n".join(lines))
+        f.write("\n")
+    os.replace(tmp, path)
+
+
+class SklearnModel:
+    """StandardScaler + NuSVC + Platt (A, B) on the grouped out-of-fold decision values."""
+
+    def __init__(self, scaler, svc, platt, names, gate=None):
+        self.scaler, self.svc, self.platt, self.names, self.gate = scaler, svc, platt, names, gate
+
+    def decision(self, X):
+        return self.svc.decision_function(self.scaler.transform(X))
+
+    def n_sv(self):
+        return int(self.svc.support_vectors_.shape[0])
+
+
+def save_model(model, path):
+    # Plain components, so the pickle does not depend on the module name this file was run under.
+    with open(path, "wb") as f:
+        pickle.dump(
+            {
+                "scaler": model.scaler,
+                "svc": model.svc,
+                "platt": model.platt,
+                "names": model.names,
+                "gate": model.gate,
+            },
+            f,
+        )
+
+
+def load_model(path):
+    with open(path, "rb") as f:
+        d = pickle.load(f)
+    return SklearnModel(d["scaler"], d["svc"], tuple(d["platt"]), d["names"], d.get("gate"))
+
+
+class ShippedModel:
+    """The footplant model file's SVM evaluated in NumPy (for check-shipped only: not sklearn, not timed)."""
+
+    def __init__(self, path):
+        with open(path) as f:
+            full = json.load(f)
+        m = full["svm"]
+        self.gate = full.get("height_gate_m")
+        self.names = m["features"]
+        unknown = [c for c in self.names if c not in COLUMNS]
+        if unknown:
+            raise ValueError(f"{path}: features {unknown} are not implemented here")
+        self.mean = np.array(m["scaler"]["mean"])
+        self.std = np.array(m["scaler"]["std"])
+        self.sv = np.array(m["support_vectors"], dtype=np.float64).reshape(m["n_sv"], m["dims"])
+        self.coef = np.array(m["dual_coef"])
+        self.bias, self.gamma = m["bias"], m["gamma"]
+        self.platt = (m["platt_a"], m["platt_b"])
+
+    def decision(self, X):
+        Z = (X - self.mean) / self.std
+        d2 = (Z * Z).sum(1)[:, None] + (self.sv * self.sv).sum(1)[None, :] - 2.0 * Z @ self.sv.T
+        return np.exp(-self.gamma * np.maximum(d2, 0.0)) @ self.coef + self.bias
+
+    def n_sv(self):
+        return self.sv.shape[0]
+
+
+GATE_COLUMNS = ["toe_height_rel", "ankle_height_rel"]
+
+
+def with_gate_columns(names):
+    """The model's columns, then the height-gate inputs it lacks (footplant computes every column)."""
+    return list(names) + [c for c in GATE_COLUMNS if c not in names]
+
+
+def gate_height(x, names):
+    """min(toe, ankle) height above their floor levels, from a `with_gate_columns(names)` matrix."""
+    cols = with_gate_columns(names)
+    return np.minimum(x[:, cols.index(GATE_COLUMNS[0])], x[:, cols.index(GATE_COLUMNS[1])])
+
+
+def detect(path, model, out_path, stages=None):
+    """The whole pipeline on one file. `stages`, when a dict, receives per-stage seconds."""
+    t = [time.perf_counter()]
+    take = read_take(path)
+    t.append(time.perf_counter())
+    s = make_samples(take)
+    filt = abf(s)
+    filt = fill_missing(s.times, filt)
+    t.append(time.perf_counter())
+    normal, d = ground_plane(filt, take.roles)
+    t.append(time.perf_counter())
+    k = len(model.names)
+    f = features(s.times, filt, take.roles, normal, d, with_gate_columns(model.names))
+    t.append(time.perf_counter())
+    n = len(s.times)
+    h = model.decision(np.vstack([x[:, :k] for x in f]))
+    p = sigmoid_predict(h, *model.platt)
+    if model.gate is not None:
+        p = np.where(
+            np.concatenate([gate_height(x, model.names) for x in f]) > model.gate, np.minimum(p, 0.01), p
+        )
+    t.append(time.perf_counter())
+    labels, probs = [], []
+    for foot in range(2):
+        pf = p[foot * n : (foot + 1) * n]
+        raw = pf > 0.5
+        cleaned = clean_spans(raw, s.times, s.ends)
+        labels.append(cleaned[s.frame_to_sample])
+        probs.append(np.clip(pf, 0.0, 1.0)[s.frame_to_sample])
+    t.append(time.perf_counter())
+    write_detect_csv(out_path, take.times, labels, probs)
+    t.append(time.perf_counter())
+    if stages is not None:
+        names = [
+            "read",
+            "samples+filter+fill",
+            "ground",
+            "features",
+            "scale+predict+platt",
+            "cleanup",
+            "write",
+        ]
+        for k, name in enumerate(names):
+            stages[name] = t[k + 1] - t[k]
+    return n
+
+
+# -----------------------------------------------------------------------------------------------------------
+# Training (like `footplant train --simulate 3`: the same takes, sample order, Cap(4000) subsample, nu, gamma)
+# -----------------------------------------------------------------------------------------------------------
+
+
+def read_labels(path, nf):
+    with open(path) as f:
+        header = f.readline().strip().split(",")
+        data = np.loadtxt(f, delimiter=",", ndmin=2)
+    li, ri = header.index("left"), header.index("right")
+    if data.shape[0] != nf:
+        raise ValueError(f"{path}: {data.shape[0]} label rows for {nf} frames")
+    return data[:, li] > 0.5, data[:, ri] > 0.5
+
+
+def subsample_cap(groups, cap):
+    """src/svm.rs `Subsample::Cap`: every m-th sample of each group, smallest m leaving at most `cap`."""
+    n = len(groups)
+    _, inv, sizes = np.unique(groups, return_inverse=True, return_counts=True)
+    # Running index of each sample within its group.
+    order = np.argsort(inv, kind="stable")
+    rank = np.empty(n, dtype=np.int64)
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    rank[order] = np.arange(n) - np.repeat(starts, sizes)
+    m = max(-(-n // cap), 1)
+    longest = sizes.max()
+    while True:
+        idx = np.flatnonzero(rank % m == 0)
+        if len(idx) <= cap or m > longest:
+            return idx
+        m += 1
+
+
+def grouped_folds(groups, folds):
+    """src/svm.rs `grouped_folds`: groups dealt largest first to the fold with the fewest samples."""
+    g, sizes = np.unique(groups, return_counts=True)
+    order = sorted(zip(g.tolist(), sizes.tolist(), strict=True), key=lambda x: (-x[1], x[0]))
+    load = [0] * folds
+    fold_of = {}
+    for gi, s in order:
+        f = min(range(folds), key=lambda k: (load[k], k))
+        load[f] += s
+        fold_of[gi] = f
+    return np.array([fold_of[x] for x in groups.tolist()])
+
+
+def sigmoid_train(dec, labels):
+    """libsvm's Platt fit (Lin, Lin & Weng 2007), as libsvm-rs's `sigmoid_train`."""
+    prior1 = float((labels > 0).sum())
+    prior0 = float(len(labels) - prior1)
+    hi, lo = (prior1 + 1.0) / (prior1 + 2.0), 1.0 / (prior0 + 2.0)
+    t = np.where(labels > 0, hi, lo)
+    a, b = 0.0, math.log((prior0 + 1.0) / (prior1 + 1.0))
+
+    def fval(a, b):
+        f = dec * a + b
+        return float(
+            np.where(f >= 0, t * f + np.log1p(np.exp(-f)), (t - 1.0) * f + np.log1p(np.exp(f))).sum()
+        )
+
+    fv = fval(a, b)
+    for _ in range(100):
+        f = dec * a + b
+        e = np.exp(-np.abs(f))
+        p = np.where(f >= 0, e / (1 + e), 1 / (1 + e))
+        q = np.where(f >= 0, 1 / (1 + e), e / (1 + e))
+        d2 = p * q
+        h11 = 1e-12 + (dec * dec * d2).sum()
+        h22 = 1e-12 + d2.sum()
+        h21 = (dec * d2).sum()
+        d1 = t - p
+        g1, g2 = (dec * d1).sum(), d1.sum()
+        if abs(g1) < 1e-5 and abs(g2) < 1e-5:
+            break
+        det = h11 * h22 - h21 * h21
+        da = -(h22 * g1 - h21 * g2) / det
+        db = -(-h21 * g1 + h11 * g2) / det
+        gd = g1 * da + g2 * db
+        step = 1.0
+        while step >= 1e-10:
+            na, nb = a + step * da, b + step * db
+            nf = fval(na, nb)
+            if nf < fv + 0.0001 * step * gd:
+                a, b, fv = na, nb, nf
+                break
+            step /= 2.0
+        if step < 1e-10:
+            break
+    return a, b
+
+
+def fit_svc(X, y, nu, gamma):
+    sc = StandardScaler().fit(X)
+    svc = NuSVC(nu=nu, kernel="rbf", gamma=gamma, tol=1e-3, cache_size=200, shrinking=True)
+    svc.fit(sc.transform(X), y)
+    return sc, svc
+
+
+def cmd_train(a):
+    with open(a.model_json) as f:
+        full = json.load(f)
+    shipped = full["svm"]
+    names = shipped["features"]
+    unknown = [c for c in names if c not in COLUMNS]
+    if unknown:
+        sys.exit(f"{a.model_json}: features {unknown} are not implemented here")
+    nu = shipped["nu"] if a.nu is None else a.nu
+    gamma = shipped["gamma"] if a.gamma is None else a.gamma
+    with open(a.list) as f:
+        items = [line.split() for line in f if line.strip()]
+    subjects = sorted({it[2] for it in items})
+    X, Y, G = [], [], []
+    nframes = 0
+    for take_path, label_path, subject in items:
+        take = read_take(take_path)
+        lab = read_labels(label_path, len(take.times))
+        s, feats = analyse(take, with_gate_columns(names))
+        first = np.unique(s.frame_to_sample, return_index=True)[1]  # a sample's label is its first frame's
+        g = subjects.index(subject)
+        for foot in range(2):
+            X.append(feats[foot])
+            Y.append(lab[foot][first])
+            G.append(np.full(len(s.times), g))
+        nframes += len(take.times)
+    X, Y, G = np.vstack(X), np.concatenate(Y), np.concatenate(G)
+    # footplant's height gate (when its model has one): the 99.5th percentile, over planted samples, of the
+    # lower of toe and ankle height above their floor levels.
+    low = gate_height(X, names)[Y]
+    gate = float(np.quantile(low[np.isfinite(low)], 0.995)) if "height_gate_m" in full else None
+    X = X[:, : len(names)]
+    used = subsample_cap(G, a.cap)
+    Xu, Yu, Gu = X[used], Y[used], G[used]
+    t0 = time.perf_counter()
+    # Platt on grouped out-of-fold decision values (3 folds, scaler refitted per fold), as footplant does.
+    folds = min(3, len(np.unique(Gu)))
+    fold = grouped_folds(Gu, folds)
+    oof = np.zeros(len(Yu))
+    for k in range(folds):
+        tr, te = fold != k, fold == k
+        sc, svc = fit_svc(Xu[tr], Yu[tr], nu, gamma)
+        oof[te] = svc.decision_function(sc.transform(Xu[te]))
+    cv_acc = float(((oof > 0) == Yu).mean())
+    platt = sigmoid_train(oof, np.where(Yu, 1.0, -1.0))
+    sc, svc = fit_svc(Xu, Yu, nu, gamma)
+    secs = time.perf_counter() - t0
+    model = SklearnModel(sc, svc, platt, names, gate)
+    save_model(model, a.output)
+    info = {
+        "takes": len(items),
+        "frames": nframes,
+        "samples": int(len(Y)),
+        "used": int(len(used)),
+        "planted_share": float(Y.mean()),
+        "features": len(names),
+        "nu": nu,
+        "gamma": gamma,
+        "shipped_n_sv": shipped["n_sv"],
+        "height_gate_m": gate,
+        "shipped_height_gate_m": full.get("height_gate_m"),
+        "n_sv": model.n_sv(),
+        "grouped_cv_accuracy": cv_acc,
+        "platt": platt,
+        "train_seconds": secs,
+    }
+    print(json.dumps(info))
+
+
+def cmd_detect(a):
+    model = load_model(a.model)
+    st = {}
+    n = detect(a.take, model, a.output, st)
+    if a.stages:
+        tot = sum(st.values())
+        for k, v in st.items():
+            print(f"{k:22s} {1e3 * v:8.1f} ms  {100 * v / tot:5.1f}%")
+        print(f"{'total':22s} {1e3 * tot:8.1f} ms  ({n} samples)")
+
+
+def read_detect_csv(path):
+    with open(path) as f:
+        f.readline()
+        d = np.loadtxt(f, delimiter=",", ndmin=2)
+    return d  # frame, time, left, right, left_p, right_p
+
+
+def agreement(a_path, b_path):
+    a, b = read_detect_csv(a_path), read_detect_csv(b_path)
+    if a.shape != b.shape:
+        raise ValueError(f"{a_path} has {a.shape[0]} rows, {b_path} {b.shape[0]}")
+    lab = a[:, 2:4] == b[:, 2:4]
+    pd = np.abs(a[:, 4:6] - b[:, 4:6])
+    return {
+        "frames": int(a.shape[0]),
+        "label_agreement": float(lab.mean()),
+        "label_agreement_left": float(lab[:, 0].mean()),
+        "label_agreement_right": float(lab[:, 1].mean()),
+        "frames_both_feet_agree": float(lab.all(axis=1).mean()),
+        "raw_p_side_agreement": float(((a[:, 4:6] > 0.5) == (b[:, 4:6] > 0.5)).mean()),
+        "p_max_abs_diff": float(pd.max()),
+        "p_mean_abs_diff": float(pd.mean()),
+        "time_max_abs_diff": float(np.abs(a[:, 1] - b[:, 1]).max()),
+    }
+
+
+def cmd_check_shipped(a):
+    model = ShippedModel(a.model_json)
+    detect(a.take, model, a.output)
+    print(json.dumps(agreement(a.footplant_csv, a.output)))
+
+
+def _median(xs):
+    return statistics.median(xs)
+
+
+def cmd_bench(a):
+    import threadpoolctl
+
+    t0 = time.perf_counter()
+    model = load_model(a.model)
+    load_s = time.perf_counter() - t0
+    fp_out = os.path.join(a.out_dir, "footplant_plants.csv")
+    fp_dual_out = os.path.join(a.out_dir, "footplant_dual_plants.csv")
+    py_out = os.path.join(a.out_dir, "sklearn_plants.csv")
+    nframes = len(read_take(a.take).times)
+    extra = ["--model", a.footplant_model] if a.footplant_model else []
+    fp_cmd = [a.footplant, "detect", a.take, "-o", fp_out, "-q"] + extra
+    fp_dual_cmd = [a.footplant, "detect", a.take, "-o", fp_dual_out, "-q", "--method", "dual"] + extra
+
+    def run_proc(cmd):
+        t = time.perf_counter()
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        return time.perf_counter() - t
+
+    # One untimed warm-up of each (page cache, CPU frequency), then N alternating timed runs.
+    run_proc(fp_cmd)
+    run_proc(fp_dual_cmd)
+    detect(a.take, model, py_out)
+    fp, fp_dual, py = [], [], []
+    stage_runs = []
+    for _ in range(a.runs):
+        fp.append(run_proc(fp_cmd))
+        st = {}
+        t = time.perf_counter()
+        detect(a.take, model, py_out, st)
+        py.append(time.perf_counter() - t)
+        stage_runs.append(st)
+        fp_dual.append(run_proc(fp_dual_cmd))
+    stages = {k: _median([s[k] for s in stage_runs]) for k in stage_runs[0]}
+    # Predict only: scaler + decision_function on this take's feature rows (both feet), then one foot.
+    take = read_take(a.take)
+    s, f = analyse(take, model.names)
+    Xb = np.vstack(f)
+    pred_both, pred_one, pred_dec = [], [], []
+    for _ in range(a.runs):
+        t = time.perf_counter()
+        sigmoid_predict(model.decision(Xb), *model.platt)
+        pred_both.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        model.decision(f[0])
+        pred_one.append(time.perf_counter() - t)
+        Z = model.scaler.transform(Xb)
+        t = time.perf_counter()
+        model.svc.decision_function(Z)
+        pred_dec.append(time.perf_counter() - t)
+
+    # Start-up: a bare interpreter, and one that imports what this pipeline needs (median of 5 each).
+    def startup(code):
+        return _median([run_proc([sys.executable, "-c", code]) for _ in range(5)])
+
+    bare = startup("pass")
+    imports = startup("import numpy, sklearn.svm, sklearn.preprocessing")
+    res = {
+        "frames": nframes,
+        "samples": int(len(s.times)),
+        "runs": a.runs,
+        "footplant_detect_s": fp,
+        "footplant_detect_dual_s": fp_dual,
+        "sklearn_pipeline_s": py,
+        "median_footplant_s": _median(fp),
+        "median_footplant_dual_s": _median(fp_dual),
+        "median_sklearn_s": _median(py),
+        "ratio": _median(py) / _median(fp),
+        "sklearn_stages_median_s": stages,
+        "sklearn_predict_both_feet_s": _median(pred_both),
+        "sklearn_predict_one_foot_s": _median(pred_one),
+        "sklearn_decision_function_only_both_feet_s": _median(pred_dec),
+        "sklearn_n_sv": model.n_sv(),
+        "footplant_command": fp_cmd,
+        "python_startup_s": bare,
+        "python_startup_plus_imports_s": imports,
+        "model_unpickle_s": load_s,
+        "module_import_in_this_process_s": IMPORT_SECONDS,
+        "threadpools": threadpoolctl.threadpool_info(),
+        "env_OPENBLAS_CORETYPE": os.environ.get("OPENBLAS_CORETYPE"),
+        "env_OPENBLAS_L2_SIZE": os.environ.get("OPENBLAS_L2_SIZE"),
+        "reader": READER,
+        "numpy": np.__version__,
+        "sklearn": __import__("sklearn").__version__,
+        "python": sys.version.split()[0],
+        "agreement": agreement(fp_out, py_out),
+    }
+    with open(os.path.join(a.out_dir, "bench_results.json"), "w") as f:
+        json.dump(res, f, indent=1)
+    us = lambda s: 1e6 * s / nframes  # noqa: E731
+    print(
+        f"take: {a.take}, {nframes} frames ({res['samples']} samples); {a.runs} alternating runs each; "
+        f"Python reads with {READER}"
+    )
+    for label, key in (
+        ("footplant detect (whole process)", "median_footplant_s"),
+        ("footplant detect --method dual (no SVM)", "median_footplant_dual_s"),
+        ("sklearn pipeline (warm interpreter)", "median_sklearn_s"),
+    ):
+        print(f"  {label:44s} median {1e3 * res[key]:8.1f} ms  {us(res[key]):6.2f} us/frame")
+    print(f"  ratio sklearn / footplant: {res['ratio']:.1f}x")
+    print("  sklearn stages (median):", ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in stages.items()))
+    print(
+        f"  sklearn predict only ({res['sklearn_n_sv']} SVs): both feet ({2 * res['samples']} rows) "
+        f"{res['sklearn_predict_both_feet_s'] * 1e3:.1f} ms, decision_function alone "
+        f"{res['sklearn_decision_function_only_both_feet_s'] * 1e3:.1f} ms, one foot "
+        f"{res['sklearn_predict_one_foot_s'] * 1e3:.1f} ms"
+    )
+    print(
+        f"  python start-up {bare * 1e3:.0f} ms, start-up + imports {imports * 1e3:.0f} ms, "
+        f"model unpickle {load_s * 1e3:.1f} ms (all excluded from the sklearn time)"
+    )
+    ag = res["agreement"]
+    print(
+        f"  per-frame label agreement footplant vs sklearn: {100 * ag['label_agreement']:.2f}% "
+        f"(left {100 * ag['label_agreement_left']:.2f}%, right {100 * ag['label_agreement_right']:.2f}%), "
+        f"mean |p diff| {ag['p_mean_abs_diff']:.3f}"
+    )
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    t = sub.add_parser("train", help="fit the sklearn model")
+    t.add_argument("--list", required=True, help="text file: one 'take.csv labels.csv subject' a line")
+    t.add_argument("--model-json", required=True, help="the footplant model: features, nu and gamma")
+    t.add_argument("--nu", type=float, help="override the model's nu")
+    t.add_argument("--gamma", type=float, help="override the model's gamma")
+    t.add_argument("--cap", type=int, default=4000)
+    t.add_argument("-o", "--output", required=True)
+    d = sub.add_parser("detect", help="run the pipeline on one take")
+    d.add_argument("take")
+    d.add_argument("--model", required=True)
+    d.add_argument("-o", "--output", required=True)
+    d.add_argument("--stages", action="store_true")
+    c = sub.add_parser("check-shipped", help="this pipeline with the shipped model's SVs vs a footplant CSV")
+    c.add_argument("take")
+    c.add_argument("--model-json", required=True)
+    c.add_argument("--footplant-csv", required=True)
+    c.add_argument("-o", "--output", required=True)
+    b = sub.add_parser("bench", help="alternating timed runs of footplant detect and this pipeline")
+    b.add_argument("take")
+    b.add_argument("--model", required=True)
+    b.add_argument("--footplant", required=True)
+    b.add_argument("--footplant-model", help="model file for footplant (default: its embedded model)")
+    b.add_argument("--runs", type=int, default=7)
+    b.add_argument("--out-dir", required=True)
+    a = ap.parse_args()
+    {"train": cmd_train, "detect": cmd_detect, "check-shipped": cmd_check_shipped, "bench": cmd_bench}[a.cmd](
+        a
+    )
+
+
+if __name__ == "__main__":
+    main()
