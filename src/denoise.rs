@@ -92,9 +92,11 @@ pub fn bilateral(
     let mut wsum = 0.0;
     for &(dt, p, w) in neighbours {
         let d = geom::sub(p, center);
+        // One exp per neighbour: the two Gaussians multiply into one.
         let g = w
-            * (-(dt * dt) / (2.0 * sigma_t * sigma_t)).exp()
-            * (-geom::dot(d, d) / (2.0 * sigma_d * sigma_d)).exp();
+            * (-(dt * dt) / (2.0 * sigma_t * sigma_t)
+                - geom::dot(d, d) / (2.0 * sigma_d * sigma_d))
+                .exp();
         acc = geom::add(acc, geom::scale(d, g));
         wsum += g;
     }
@@ -155,6 +157,13 @@ fn weight(st: Tracking, inferred: f64) -> f64 {
 
 /// Filter every joint of the samples. Output has the same shape; missing stays missing (NaN).
 pub fn denoise(s: &Samples, settings: &FilterSettings) -> Vec<Vec3> {
+    denoise_joints(s, settings, None)
+}
+
+/// [`denoise`] for the joints in `only` (others are copied unfiltered). Detection needs 9 of a Kinect
+/// skeleton's 20-32 joints; the abf-paper mode still computes its per-frame sigma_t from every joint, as the
+/// paper defines it.
+pub fn denoise_joints(s: &Samples, settings: &FilterSettings, only: Option<&[usize]>) -> Vec<Vec3> {
     let nj = s.n_joints;
     let n = s.len();
     let mut out = s.positions.clone();
@@ -248,8 +257,10 @@ pub fn denoise(s: &Samples, settings: &FilterSettings) -> Vec<Vec3> {
         }
     }
 
-    let mut nb: Vec<(f64, Vec3, f64)> = Vec::with_capacity(2 * r + 1);
-    for j in 0..nj {
+    // One joint's filtered trajectory.
+    let filter_joint = |j: usize| -> Vec<Vec3> {
+        let mut col: Vec<Vec3> = (0..n).map(|i| s.pos(i, j)).collect();
+        let mut nb: Vec<(f64, Vec3, f64)> = Vec::with_capacity(2 * r + 1);
         for i in 0..n {
             if !present(i, j) {
                 continue;
@@ -283,7 +294,33 @@ pub fn denoise(s: &Samples, settings: &FilterSettings) -> Vec<Vec3> {
                 };
                 nb.push(((s.times[t] - s.times[i]) / mdt, s.pos(t, j), w));
             }
-            out[i * nj + j] = bilateral(s.pos(i, j), &nb, sigma_t, sigma_d[j]);
+            col[i] = bilateral(s.pos(i, j), &nb, sigma_t, sigma_d[j]);
+        }
+        col
+    };
+    let joints: Vec<usize> = match only {
+        Some(js) => js.iter().copied().filter(|j| *j < nj).collect(),
+        None => (0..nj).collect(),
+    };
+    // Joints are independent: long takes use a second thread for half of them.
+    let cols: Vec<(usize, Vec<Vec3>)> = if n * joints.len() < 50_000 {
+        joints.iter().map(|&j| (j, filter_joint(j))).collect()
+    } else {
+        let (a, b) = joints.split_at(joints.len() / 2);
+        std::thread::scope(|sc| {
+            let h = sc.spawn(|| b.iter().map(|&j| (j, filter_joint(j))).collect::<Vec<_>>());
+            let mut v: Vec<(usize, Vec<Vec3>)> = a.iter().map(|&j| (j, filter_joint(j))).collect();
+            // A panic in the helper thread would be a bug; fall back to computing its joints here.
+            match h.join() {
+                Ok(rest) => v.extend(rest),
+                Err(_) => v.extend(b.iter().map(|&j| (j, filter_joint(j)))),
+            }
+            v
+        })
+    };
+    for (j, col) in cols {
+        for (i, p) in col.into_iter().enumerate() {
+            out[i * nj + j] = p;
         }
     }
     out

@@ -81,11 +81,17 @@ pub fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
     if v.is_empty() {
         return None;
     }
-    v.sort_unstable_by(f64::total_cmp);
+    // Selection, not a full sort: medians run per sample in the filter and features (docs/benchmark.md).
     let pos = q.clamp(0.0, 1.0) * (n - 1) as f64;
     let lo = pos.floor() as usize;
-    let hi = pos.ceil() as usize;
-    Some(v[lo] + (v[hi] - v[lo]) * (pos - lo as f64))
+    let (_, lo_v, upper) = v.select_nth_unstable_by(lo, f64::total_cmp);
+    let lo_v = *lo_v;
+    let frac = pos - lo as f64;
+    if frac == 0.0 || upper.is_empty() {
+        return Some(lo_v);
+    }
+    let hi_v = upper.iter().copied().fold(f64::INFINITY, f64::min);
+    Some(lo_v + (hi_v - lo_v) * frac)
 }
 
 /// Median absolute deviation scaled to a normal standard deviation (x 1.4826).
@@ -110,5 +116,29 @@ mod tests {
             (angle([1.0, 0.0, 0.0], [0.0, 1.0, 0.0]) - std::f64::consts::FRAC_PI_2).abs() < 1e-12
         );
         assert!(angle([0.0; 3], [1.0, 0.0, 0.0]).is_nan());
+    }
+
+    #[test]
+    fn selection_quantile_matches_sorting() {
+        let mut state = 12345u64;
+        for n in 1..60 {
+            let v: Vec<f64> = (0..n)
+                .map(|_| {
+                    state = state
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    (state >> 11) as f64 / (1u64 << 53) as f64
+                })
+                .collect();
+            let mut sorted = v.clone();
+            sorted.sort_by(f64::total_cmp);
+            for q in [0.0, 0.05, 0.2, 0.5, 0.77, 1.0] {
+                let pos = q * (n - 1) as f64;
+                let (lo, hi) = (pos.floor() as usize, pos.ceil() as usize);
+                let want = sorted[lo] + (sorted[hi] - sorted[lo]) * (pos - lo as f64);
+                let got = quantile(&mut v.clone(), q).unwrap();
+                assert!((got - want).abs() < 1e-12, "n {n} q {q}: {got} vs {want}");
+            }
+        }
     }
 }

@@ -376,7 +376,7 @@ fn read_options(a: &ReadArgs) -> Result<ReadOptions> {
 fn load_model(p: &Option<PathBuf>) -> Result<Model> {
     match p {
         Some(p) => Model::load(p),
-        None => Ok(Model::embedded()),
+        None => Model::embedded(),
     }
 }
 

@@ -163,9 +163,18 @@ impl Model {
         Model::from_json(&text, &path.display().to_string())
     }
 
-    pub fn embedded() -> Model {
-        // The embedded JSON is checked by a unit test and by build-time CI; a failure here is a build defect.
-        Model::from_json(DEFAULT_MODEL_JSON, "<embedded default model>").unwrap_or_default()
+    /// The model compiled into the binary. An error here means `models/default.json` is stale (e.g. trained on
+    /// other feature definitions): it is reported, never silently replaced by a model without a classifier.
+    pub fn embedded() -> Result<Model> {
+        Model::from_json(DEFAULT_MODEL_JSON, "<embedded default model>").map_err(|e| match e {
+            Error::Model { at, message } => Error::Model {
+                at,
+                message: format!(
+                    "{message} (rebuild it with `bash scripts/train_default_model.sh`)"
+                ),
+            },
+            other => other,
+        })
     }
 
     pub fn to_json(&self) -> String {
@@ -180,7 +189,11 @@ mod tests {
 
     #[test]
     fn embedded_model_loads() {
-        let m = Model::from_json(DEFAULT_MODEL_JSON, "embedded").unwrap();
+        let m = Model::embedded().unwrap();
+        assert!(
+            m.svm.is_some() && m.knn.is_some(),
+            "the shipped model has its classifiers"
+        );
         assert_eq!(m.version, MODEL_VERSION);
         assert!(!m.provenance.command.is_empty());
     }

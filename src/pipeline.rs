@@ -10,7 +10,7 @@ use crate::ground::{self, Ground, GroundInput};
 use crate::model::Model;
 use crate::sampling::{self, Samples};
 use crate::segments::{self, SegmentSettings, Span};
-use crate::take::Take;
+use crate::take::{Role, Take};
 use serde::Serialize;
 
 /// Everything computed from a take before classification.
@@ -28,7 +28,22 @@ pub struct Analysis {
 
 pub fn analyse(take: &Take, filter: &FilterSettings) -> Result<Analysis> {
     let samples = Samples::from_take(take);
-    let mut filtered = denoise::denoise(&samples, filter);
+    // Only the joints detection reads are filtered (the `denoise` command filters all of them).
+    let used: Vec<usize> = [
+        Role::Pelvis,
+        Role::LeftHip,
+        Role::RightHip,
+        Role::LeftKnee,
+        Role::RightKnee,
+        Role::LeftAnkle,
+        Role::RightAnkle,
+        Role::LeftToe,
+        Role::RightToe,
+    ]
+    .iter()
+    .filter_map(|r| take.joint(*r))
+    .collect();
+    let mut filtered = denoise::denoise_joints(&samples, filter, Some(&used));
     let filled = sampling::fill_missing(&samples.times, &mut filtered, samples.n_joints);
     let gi =
         GroundInput::from_roles(&filtered, samples.n_joints, &take.roles).ok_or_else(|| {

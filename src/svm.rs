@@ -461,8 +461,7 @@ impl SvmModel {
                     })
             })
             .collect::<Result<_>>()?;
-        let mut out: [Vec<f64>; 2] = Default::default();
-        for foot in 0..2 {
+        let foot_proba = |foot: usize| -> Result<Vec<f64>> {
             let src = &features.feet[foot];
             if src.len() != features.n * features.k {
                 return Err(invalid("feature matrix does not match its declared shape"));
@@ -472,9 +471,20 @@ impl SvmModel {
                 let row = &src[i * features.k..(i + 1) * features.k];
                 x.extend(cols.iter().map(|c| row[*c]));
             }
-            out[foot] = self.predict_proba(&x, features.n)?;
+            self.predict_proba(&x, features.n)
+        };
+        // The feet are independent: on long takes predict the right one on a second thread (the SVM is most
+        // of `detect`'s compute, docs/benchmark.md). Short takes are not worth a thread.
+        if features.n < 2000 {
+            return Ok([foot_proba(0)?, foot_proba(1)?]);
         }
-        Ok(out)
+        let (left, right) = std::thread::scope(|sc| {
+            let h = sc.spawn(|| foot_proba(1));
+            let l = foot_proba(0);
+            (l, h.join())
+        });
+        let right = right.map_err(|_| invalid("prediction thread failed"))?;
+        Ok([left?, right?])
     }
 
     /// The dense kernel: `xq` holds `rows <= QUERY_BLOCK` standardised f32 rows. Loops: chunks of `SV_CHUNK`
@@ -483,6 +493,27 @@ impl SvmModel {
     /// accumulate in registers over the features -> `|x - s|^2 = |x|^2 + |s|^2 - 2 x.s`, f32 `exp`, and
     /// `sum_i coef_i K_i` in `LANES` partial sums.
     fn decision_block(&self, xq: &[f32], rows: usize, out: &mut [f64]) {
+        // The default target is baseline x86-64 (SSE2); the same loop compiled for AVX2 + FMA runs about twice
+        // as fast on CPUs that have them, chosen at run time so the binary still runs everywhere.
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports AVX2 and FMA, checked just above.
+                unsafe { self.decision_block_avx2(xq, rows, out) };
+                return;
+            }
+        }
+        self.decision_block_impl(xq, rows, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn decision_block_avx2(&self, xq: &[f32], rows: usize, out: &mut [f64]) {
+        self.decision_block_impl(xq, rows, out)
+    }
+
+    #[inline(always)]
+    fn decision_block_impl(&self, xq: &[f32], rows: usize, out: &mut [f64]) {
         let d = self.dims();
         let mp = self.coef32.len();
         let g = self.file.gamma as f32;

@@ -912,7 +912,7 @@ fn detect_one_real_file_of_each_layout() {
         first("mocap/bandai", &|n| n.contains("_walk_normal_")),
     ];
     let (_d, out) = workdir();
-    let model = footplant::model::Model::embedded();
+    let model = footplant::model::Model::embedded().expect("embedded model loads");
     for p in &picks {
         let n = p.file_name().unwrap().to_string_lossy().into_owned();
         let csv = out.join(format!("{n}.csv"));

@@ -210,7 +210,11 @@ fn check_take(bytes: &[u8], path: &Path, opts: &ReadOptions) {
         }
     }
     // The pipeline may refuse a strange take, but must not panic, and what it returns is well formed.
-    if let Ok(d) = pipeline::detect(&t, &Model::embedded(), &DetectOptions::default()) {
+    if let Ok(d) = pipeline::detect(
+        &t,
+        &Model::embedded().expect("embedded model loads"),
+        &DetectOptions::default(),
+    ) {
         for foot in 0..2 {
             assert_eq!(d.labels[foot].len(), nf);
             assert!(d.probs[foot].iter().all(|p| (0.0..=1.0).contains(p)));
@@ -229,8 +233,12 @@ fn seeds_are_valid_takes() {
         let t = take::read_bytes(&bytes, Path::new(&path), &Default::default())
             .unwrap_or_else(|e| panic!("{f:?} seed: {e}"));
         assert!(t.n_frames() >= 5, "{f:?}");
-        pipeline::detect(&t, &Model::embedded(), &DetectOptions::default())
-            .unwrap_or_else(|e| panic!("{f:?} seed detect: {e}"));
+        pipeline::detect(
+            &t,
+            &Model::embedded().expect("embedded model loads"),
+            &DetectOptions::default(),
+        )
+        .unwrap_or_else(|e| panic!("{f:?} seed detect: {e}"));
     }
 }
 

@@ -197,7 +197,7 @@ fn check_common(path: &Path, expected_frames: usize) -> Checked {
         }
     }
 
-    let model = Model::embedded();
+    let model = Model::embedded().expect("embedded model loads");
     let det = pipeline::detect(&take, &model, &DetectOptions::default())
         .unwrap_or_else(|e| panic!("{n}: detect failed: {e}"));
     for foot in 0..2 {

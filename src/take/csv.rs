@@ -256,13 +256,55 @@ fn header_width(h: &[String]) -> usize {
 }
 
 pub fn parse(bytes: &[u8]) -> Result<RawTake> {
-    let recs = records(bytes)?;
-    let Some((hline, header)) = recs.first() else {
+    // Streamed with one reused record: a take has ~10^6 cells, and a String per cell was half of `detect`'s
+    // time on an 11,000-frame take (docs/benchmark.md).
+    let mut rdr = ::csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .comment(Some(b'#'))
+        .from_reader(bytes);
+    let mut rec = ::csv::ByteRecord::new();
+    let syntax = |e: ::csv::Error| {
+        let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
+        Error::format(
+            Location {
+                line: (line > 0).then_some(line),
+                ..Default::default()
+            },
+            format!("CSV syntax: {e}"),
+        )
+    };
+    let blank = |r: &::csv::ByteRecord| r.iter().all(|f| f.iter().all(u8::is_ascii_whitespace));
+    let utf8 = |f: &[u8], line: usize| -> Result<String> {
+        std::str::from_utf8(f).map(str::to_string).map_err(|_| {
+            Error::format(
+                Location::line(line),
+                "not UTF-8 text (is this a binary file?)",
+            )
+        })
+    };
+    // Header: the first non-blank record.
+    let mut header_rec = None;
+    while rdr.read_byte_record(&mut rec).map_err(syntax)? {
+        if !blank(&rec) {
+            let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+            header_rec = Some((
+                line,
+                rec.iter()
+                    .map(|f| utf8(f, line))
+                    .collect::<Result<Vec<String>>>()?,
+            ));
+            break;
+        }
+    }
+    let Some((hline, header)) = header_rec else {
         return Err(Error::content(
             Location::default(),
             "empty file: no header and no frames",
         ));
     };
+    let hline = &hline;
+    let header = &header;
     if header
         .iter()
         .all(|h| parse_cell(h).is_some_and(|v| v.is_finite()))
@@ -279,31 +321,44 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
             "no joint coordinate columns in the header (expected names like FootLeftX, Foot_L_x or FootLeft.x)",
         ));
     }
-    let width = header_width(header);
     let nj = lay.joint_names.len();
     let mut raw = RawTake::new(Format::Csv, lay.joint_names.clone());
     let mut times = Vec::new();
     let mut floors: Vec<[f64; 4]> = Vec::new();
-    for (line, row) in recs.iter().skip(1) {
-        let line = *line;
-        let used = header_width(row);
-        if used < width {
-            return Err(Error::format(
-                Location::line(line),
-                format!("ragged row: {} fields where the header has {width}", used),
-            ));
+    let width = header_width(header);
+    loop {
+        if !rdr.read_byte_record(&mut rec).map_err(syntax)? {
+            break;
         }
-        if used > width {
+        if blank(&rec) {
+            continue;
+        }
+        let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+        let used = rec
+            .iter()
+            .rposition(|f| !f.iter().all(u8::is_ascii_whitespace))
+            .map(|i| i + 1)
+            .unwrap_or(0);
+        if used != width {
             return Err(Error::format(
                 Location::line(line),
                 format!("ragged row: {used} fields where the header has {width}"),
             ));
         }
+        let cell = |c: usize| -> Result<&str> {
+            std::str::from_utf8(rec.get(c).unwrap_or(b"")).map_err(|_| {
+                Error::format(
+                    Location::line(line),
+                    "not UTF-8 text (is this a binary file?)",
+                )
+            })
+        };
         let num = |c: usize| -> Result<f64> {
-            parse_cell(&row[c]).ok_or_else(|| {
+            let t = cell(c)?;
+            parse_cell(t).ok_or_else(|| {
                 Error::format(
                     Location::line(line).with_column(header[c].trim().to_string()),
-                    format!("not a number: '{}'", row[c].trim()),
+                    format!("not a number: '{}'", t.trim()),
                 )
             })
         };
@@ -311,12 +366,12 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
             let p = [num(cols[0])?, num(cols[1])?, num(cols[2])?];
             raw.positions.push(p);
             let st = match state_cols[j] {
-                Some(c) => parse_state(&row[c]).ok_or_else(|| {
+                Some(c) => parse_state(cell(c)?).ok_or_else(|| {
                     Error::format(
                         Location::line(line).with_column(header[c].trim().to_string()),
                         format!(
                             "not a tracking state: '{}' (use 0/1/2 or NotTracked/Inferred/Tracked)",
-                            row[c].trim()
+                            cell(c).unwrap_or("").trim()
                         ),
                     )
                 })?,
