@@ -92,11 +92,11 @@ pub fn bilateral(
     let mut wsum = 0.0;
     for &(dt, p, w) in neighbours {
         let d = geom::sub(p, center);
-        // One exp per neighbour: the two Gaussians multiply into one.
-        let g = w
-            * (-(dt * dt) / (2.0 * sigma_t * sigma_t)
-                - geom::dot(d, d) / (2.0 * sigma_d * sigma_d))
-                .exp();
+        // One exp per neighbour (the two Gaussians multiply into one), in f32: a weight needs no more than
+        // ~1e-7 relative precision, and libm's f64 exp was a tenth of `detect` (docs/benchmark.md).
+        let e =
+            -(dt * dt) / (2.0 * sigma_t * sigma_t) - geom::dot(d, d) / (2.0 * sigma_d * sigma_d);
+        let g = w * geom::exp_neg(e as f32) as f64;
         acc = geom::add(acc, geom::scale(d, g));
         wsum += g;
     }
@@ -203,7 +203,9 @@ pub fn denoise_joints(s: &Samples, settings: &FilterSettings, only: Option<&[usi
             .flatten()
         {
             if present(t, j) {
-                acc += (-geom::dist2(s.pos(t, j), c) / (2.0 * sigma_u * sigma_u)).exp();
+                acc += geom::exp_neg(
+                    (-geom::dist2(s.pos(t, j), c) / (2.0 * sigma_u * sigma_u)) as f32,
+                ) as f64;
                 k += 1.0;
             }
         }

@@ -464,6 +464,42 @@ pub fn score_take(
     Ok(det.labels)
 }
 
+/// Models of every training variant on one training set (and how long each took).
+fn train_variants(
+    takes: &[TrainingTake],
+    seconds: &mut Vec<f64>,
+) -> Result<Vec<(TrainVariant, Model)>> {
+    let mut models = Vec::new();
+    for v in TrainVariant::ALL {
+        let t0 = Instant::now();
+        let (m, _) = train::train(takes, &v.config())?;
+        seconds.push(t0.elapsed().as_secs_f64());
+        models.push((v, m));
+    }
+    Ok(models)
+}
+
+/// Score every row of the comparison on one take; returns the shipped row's labels (for figures).
+fn score_rows(
+    models: &[(TrainVariant, Model)],
+    et: &EvalTake,
+    tallies: &mut [Tally],
+) -> Result<[Vec<bool>; 2]> {
+    let mut base = None;
+    for (ri, row) in ROWS.iter().enumerate() {
+        let m = &models
+            .iter()
+            .find(|(v, _)| *v == row.variant)
+            .ok_or_else(|| Error::InvalidArgument(format!("no model for {:?}", row.variant)))?
+            .1;
+        let pred = score_take(m, row, et, &mut tallies[ri])?;
+        if ri == 0 {
+            base = Some(pred);
+        }
+    }
+    base.ok_or_else(|| Error::InvalidArgument("no rows".into()))
+}
+
 fn training_set(
     cmu: &[CmuClip],
     keep: &dyn Fn(&str) -> bool,
@@ -519,13 +555,7 @@ pub fn run(
     tallies.insert(cmu_name.clone(), vec![Tally::default(); ROWS.len()]);
     for fold in 0..FOLDS {
         let train_takes = training_set(&data.cmu, &|s| fold_of(s) != fold, &subjects);
-        let mut models = Vec::new();
-        for v in TrainVariant::ALL {
-            let t0 = Instant::now();
-            let (m, _) = train::train(&train_takes, &v.config())?;
-            train_seconds.push(t0.elapsed().as_secs_f64());
-            models.push((v, m));
-        }
+        let models = train_variants(&train_takes, &mut train_seconds)?;
         log(&format!(
             "fold {}/{FOLDS}: trained {} variants on {} takes",
             fold + 1,
@@ -554,18 +584,7 @@ pub fn run(
                 let tl = tallies
                     .get_mut(&cmu_name)
                     .ok_or_else(|| Error::InvalidArgument("tally".into()))?;
-                let mut base_pred = None;
-                for (ri, row) in ROWS.iter().enumerate() {
-                    let m = &models
-                        .iter()
-                        .find(|(v, _)| *v == row.variant)
-                        .ok_or_else(|| Error::InvalidArgument("variant".into()))?
-                        .1;
-                    let pred = score_take(m, row, &et, &mut tl[ri])?;
-                    if ri == 0 {
-                        base_pred = Some(pred);
-                    }
-                }
+                let base_pred = Some(score_rows(&models, &et, tl)?);
                 if let (Some(dir), Some(pred), 0) = (figures, base_pred, ci) {
                     let p = dir.join(format!("cmu_{name}.png"));
                     if crate::plot::plant_figure(
@@ -584,13 +603,7 @@ pub fn run(
     }
     // Models on all CMU for the other datasets.
     let all = training_set(&data.cmu, &|_| true, &subjects);
-    let mut models = Vec::new();
-    for v in TrainVariant::ALL {
-        let t0 = Instant::now();
-        let (m, _) = train::train(&all, &v.config())?;
-        train_seconds.push(t0.elapsed().as_secs_f64());
-        models.push((v, m));
-    }
+    let models = train_variants(&all, &mut train_seconds)?;
     log("trained the all-CMU models");
     for (dname, takes, prefix) in [
         (
@@ -602,18 +615,7 @@ pub fn run(
     ] {
         let mut tl = vec![Tally::default(); ROWS.len()];
         for et in takes.iter() {
-            let mut base_pred = None;
-            for (ri, row) in ROWS.iter().enumerate() {
-                let m = &models
-                    .iter()
-                    .find(|(v, _)| *v == row.variant)
-                    .ok_or_else(|| Error::InvalidArgument("variant".into()))?
-                    .1;
-                let pred = score_take(m, row, et, &mut tl[ri])?;
-                if ri == 0 {
-                    base_pred = Some(pred);
-                }
-            }
+            let base_pred = Some(score_rows(&models, et, &mut tl)?);
             if let (Some(dir), Some(pred)) = (figures, base_pred) {
                 let p = dir.join(format!("{prefix}_{}.png", et.name.replace('#', "_")));
                 if crate::plot::plant_figure(&p, et, &pred, &format!("{} ({})", et.name, et.motion))

@@ -102,6 +102,27 @@ pub fn mad_sigma(v: &[f64]) -> Option<f64> {
     median(&mut dev).map(|d| d * 1.4826)
 }
 
+/// `exp(x)` for `x <= 0` in f32, branch-free so that loops over it vectorise: Cephes' `expf` (range reduction
+/// `x = n ln 2 + r`, |r| <= ln 2 / 2, degree-6 polynomial, about 2 ulp), clamped below at -87 (result ~1e-38).
+#[inline(always)]
+pub fn exp_neg(x: f32) -> f32 {
+    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23: adding it rounds to an integer
+    let x = if x < -87.0 { -87.0 } else { x };
+    let x = if x > 0.0 { 0.0 } else { x };
+    let t = x * std::f32::consts::LOG2_E + MAGIC;
+    let n = t - MAGIC;
+    let ni = (t.to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32);
+    let r = x - n * 0.693_359_4 - n * -2.121_944_4e-4;
+    let mut p = 1.987_569_1e-4f32;
+    p = p * r + 1.398_199_9e-3;
+    p = p * r + 8.333_452e-3;
+    p = p * r + 4.166_579_6e-2;
+    p = p * r + 0.166_666_65;
+    p = p * r + 0.5;
+    let e = p * r * r + r + 1.0;
+    e * f32::from_bits((ni.wrapping_add(127) as u32) << 23)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -27,6 +27,7 @@
 
 use crate::error::{Error, Result};
 use crate::features::{FeatureSet, Features, PAPER_NAMES};
+use crate::geom::exp_neg;
 use libsvm_rs::predict::predict_values;
 use libsvm_rs::probability::{sigmoid_predict, sigmoid_train};
 use libsvm_rs::train::svm_train;
@@ -568,27 +569,6 @@ impl SvmModel {
             out[r] = h[r] + self.file.bias;
         }
     }
-}
-
-/// `exp(x)` for `x <= 0` in f32, branch-free so that loops over it vectorise: Cephes' `expf` (range reduction
-/// `x = n ln 2 + r`, |r| <= ln 2 / 2, degree-6 polynomial, about 2 ulp), clamped below at -87 (result ~1e-38).
-#[inline(always)]
-fn exp_neg(x: f32) -> f32 {
-    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23: adding it rounds to an integer
-    let x = if x < -87.0 { -87.0 } else { x };
-    let x = if x > 0.0 { 0.0 } else { x };
-    let t = x * std::f32::consts::LOG2_E + MAGIC;
-    let n = t - MAGIC;
-    let ni = (t.to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32);
-    let r = x - n * 0.693_359_4 - n * -2.121_944_4e-4;
-    let mut p = 1.987_569_1e-4f32;
-    p = p * r + 1.398_199_9e-3;
-    p = p * r + 8.333_452e-3;
-    p = p * r + 4.166_579_6e-2;
-    p = p * r + 0.166_666_65;
-    p = p * r + 0.5;
-    let e = p * r * r + r + 1.0;
-    e * f32::from_bits((ni.wrapping_add(127) as u32) << 23)
 }
 
 // ---------------------------------------------------------------------------------------------------------------

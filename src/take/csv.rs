@@ -208,6 +208,17 @@ pub fn parse_cell(s: &str) -> Option<f64> {
     t.parse::<f64>().ok()
 }
 
+fn syntax_error(e: ::csv::Error) -> Error {
+    let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
+    Error::format(
+        Location {
+            line: (line > 0).then_some(line),
+            ..Default::default()
+        },
+        format!("CSV syntax: {e}"),
+    )
+}
+
 /// Split CSV bytes into records with their 1-based line numbers; blank lines and `#` comments are skipped.
 pub fn records(bytes: &[u8]) -> Result<Vec<(usize, Vec<String>)>> {
     let mut rdr = ::csv::ReaderBuilder::new()
@@ -217,16 +228,7 @@ pub fn records(bytes: &[u8]) -> Result<Vec<(usize, Vec<String>)>> {
         .from_reader(bytes);
     let mut out = Vec::new();
     for rec in rdr.byte_records() {
-        let rec = rec.map_err(|e| {
-            let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
-            Error::format(
-                Location {
-                    line: (line > 0).then_some(line),
-                    ..Default::default()
-                },
-                format!("CSV syntax: {e}"),
-            )
-        })?;
+        let rec = rec.map_err(syntax_error)?;
         let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
         if rec.iter().all(|f| f.iter().all(u8::is_ascii_whitespace)) {
             continue;
