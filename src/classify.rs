@@ -1,5 +1,4 @@
-//! Classifiers. The threshold baselines of the paper's comparison live here; the nu-SVM and KNN come with
-//! issue 3.
+//! The threshold baselines of the paper's comparison; the nu-SVM is in `svm`, the KNN baseline in `knn`.
 //!
 //! * `height` (Kovar, Schreiner & Gleicher 2002): planted while the toe is within `height_m` of its own floor
 //!   level (`toe_height_rel`: the same value whether the plane is the file's physical floor or our fit through

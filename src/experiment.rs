@@ -356,13 +356,13 @@ pub struct Row {
 
 pub const ROWS: [Row; 9] = [
     Row {
-        label: "svm (abf, extended features)",
+        label: "svm, threshold at 0.5",
         variant: TrainVariant::Base,
         method: Method::Svm,
         smoothing: SmoothingKind::Threshold,
     },
     Row {
-        label: "svm + hmm smoothing",
+        label: "svm + hmm (shipped)",
         variant: TrainVariant::Base,
         method: Method::Svm,
         smoothing: SmoothingKind::Hmm,
@@ -647,7 +647,7 @@ const PROTOCOL: &str = "## Protocol\n\n\
 * **CMU Kinect-like, held-out subjects**: each of the CMU clips is turned into 3 Kinect-like takes by the calibrated noise simulator (docs/noise-simulator.md), with the reference labels of the clean clip carried over (toe or ankle within 4 cm of its floor level and slower than 0.5 m/s, plants >= 0.1 s, gaps <= 0.05 s filled). Subjects are dealt into 4 folds; every model scoring a fold was trained on the other folds' subjects only.\n\
 * **Bandai Kinect-like**: the Bandai-Namco clips (another studio, other actors and skeleton), one Kinect-like copy each, labelled the same way; never trained on. Scored with models trained on all CMU clips.\n\
 * **Real Kinect, unambiguous frames** (Kinder-Gator, UTKinect, UCalgary, Khokhlova; never trained on): the standing \"Raise-your-hand\" takes have both feet planted on every frame; elsewhere a foot whose toe and ankle are both more than 10 cm above their floor levels (5-sample running median) is not planted, and in takes without flight phases the other foot, if within 5 cm, is planted (src/eval.rs). Other frames are not counted.\n\
-* Every row of a table is the whole `detect` pipeline with the named classifier; baselines and KNN are fitted on the same training takes as the SVM. \"svm\" is the shipped recipe (`footplant train --simulate 3`).\n";
+* Every row of a table is the whole `detect` pipeline with the named classifier; baselines and KNN are fitted on the same training takes as the SVM. All SVM rows use the extended features and the abf filter unless named otherwise; \"svm + hmm (shipped)\" is the shipped recipe (`footplant train --simulate 3`: HMM decoding), \"svm, threshold at 0.5\" the same model decided frame by frame, and the filter and feature comparisons below are made with thresholding.\n";
 
 /// The report in Markdown.
 pub fn report(res: &Results, command: &str) -> String {
@@ -724,14 +724,14 @@ pub fn report(res: &Results, command: &str) -> String {
     for (dname, tl) in &res.tallies {
         let _ = writeln!(
             s,
-            "* {dname}: the robust filter changes SVM accuracy by {:+.2} points and the paper's filter by {:+.2} (against no filter; the paper reports +6); extended vs the paper's F1-F10 features: {:+.2}; HMM vs plain thresholding: {:+.2}; best baseline: {} at {:.2}, the SVM {:+.2} from it.",
+            "* {dname}: the robust filter changes (thresholded) SVM accuracy by {:+.2} points and the paper's filter by {:+.2} (against no filter; the paper reports +6); extended vs the paper's F1-F10 features: {:+.2}; HMM vs plain thresholding: {:+.2}; best baseline: {} at {:.2}, the shipped SVM (+ hmm) {:+.2} from it.",
             acc(tl, 0) - acc(tl, 2),
             acc(tl, 3) - acc(tl, 2),
             acc(tl, 0) - acc(tl, 4),
             acc(tl, 1) - acc(tl, 0),
             ROWS[5..].iter().zip(&tl[5..]).max_by(|a, b| a.1.overall().accuracy().total_cmp(&b.1.overall().accuracy())).map(|(r, _)| r.label).unwrap_or(""),
             (5..ROWS.len()).map(|i| acc(tl, i)).fold(f64::NAN, f64::max),
-            acc(tl, 0) - (5..ROWS.len()).map(|i| acc(tl, i)).fold(f64::NAN, f64::max),
+            acc(tl, 1) - (5..ROWS.len()).map(|i| acc(tl, i)).fold(f64::NAN, f64::max),
         );
     }
     let _ = writeln!(s);

@@ -2,8 +2,9 @@
 //!
 //! Pipeline: [`take`] (read any layout into canonical metres, +y up) -> [`sampling`] (irregular and repeated
 //! frames) -> [`denoise`] (the paper's adaptive bilateral filter) -> [`ground`] (floor plane) -> [`features`]
-//! (F1-F10 and extended) -> [`classify`] (threshold baselines now; the SVM and KNN in issue 3) ->
-//! [`segments`] (plants per foot).
+//! (F1-F10 and extended) -> [`svm`] / [`knn`] / [`classify`] (nu-SVM, KNN, threshold baselines) ->
+//! [`smooth`] (HMM decoding) -> [`segments`] (plants per foot). [`train`], [`simulate`] (Kinect-like takes
+//! from clean mocap), [`eval`] and [`experiment`] (the evaluation protocol) build and measure models.
 
 // Numeric code here indexes several parallel arrays (frames x joints x axes, two feet) with one index;
 // iterator chains over zipped slices would hide which array is which.

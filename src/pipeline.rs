@@ -142,7 +142,7 @@ pub fn sample_scores(
         Method::Svm | Method::Knn => Err(Error::Model {
             at: Location::default(),
             message: format!(
-                "method '{}' needs a trained classifier, which this model does not contain (the SVM and KNN arrive with issue 3); use --method height, velocity or dual",
+                "method '{}' needs a trained classifier, which this model does not contain; train one with `footplant train`, or use --method height, velocity or dual",
                 method.name()
             ),
         }),

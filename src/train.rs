@@ -40,7 +40,12 @@ impl Default for TrainConfig {
             svm: Some(Default::default()),
             knn_points: Some(5_000),
             default_method: Method::Svm,
-            smoothing: Default::default(),
+            // HMM decoding: on real Kinect takes it is the best of every method measured, +0.5 points over
+            // thresholding at 0.5, for -0.1 / -0.6 on the simulated sets (docs/evaluation.md).
+            smoothing: crate::smooth::Smoothing {
+                kind: crate::smooth::SmoothingKind::Hmm,
+                ..Default::default()
+            },
         }
     }
 }
