@@ -29,20 +29,11 @@ pub struct Analysis {
 pub fn analyse(take: &Take, filter: &FilterSettings) -> Result<Analysis> {
     let samples = Samples::from_take(take);
     // Only the joints detection reads are filtered (the `denoise` command filters all of them).
-    let used: Vec<usize> = [
-        Role::Pelvis,
-        Role::LeftHip,
-        Role::RightHip,
-        Role::LeftKnee,
-        Role::RightKnee,
-        Role::LeftAnkle,
-        Role::RightAnkle,
-        Role::LeftToe,
-        Role::RightToe,
-    ]
-    .iter()
-    .filter_map(|r| take.joint(*r))
-    .collect();
+    let used: Vec<usize> = Role::REQUIRED
+        .iter()
+        .chain([Role::Pelvis].iter())
+        .filter_map(|r| take.joint(*r))
+        .collect();
     let mut filtered = denoise::denoise_joints(&samples, filter, Some(&used));
     let filled = sampling::fill_missing(&samples.times, &mut filtered, samples.n_joints);
     let gi =
