@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
-# Every test of the project: formatting, lints, unit + integration + property tests, and a build of the
-# Python bindings' Rust code. Run from the repository root:  bash scripts/test.sh
+# Every test of the project: formatting, lints, unit + integration + property tests, and a lint of the Python
+# bindings' Rust code. Run from the repository root:  bash scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo fmt --check
 cargo clippy --all-targets -- -D warnings
 cargo clippy --features python --lib -- -D warnings
-cargo test
+mkdir -p target
+log=target/test-output.txt
+cargo test 2>&1 | tee "$log"
+# One closing line over all test binaries (cargo prints one per binary, the last being the doc-tests').
+awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
+     END { printf "total: %d passed, %d failed\n", p, f }' "$log"
