@@ -6,6 +6,12 @@ cd "$(dirname "$0")/.."
 cargo fmt --check
 cargo clippy --all-targets -- -D warnings
 cargo clippy --features python --lib -- -D warnings
+# Python (benchmark scripts): ruff, when installed (.ci/run installs it).
+if python3 -m ruff --version >/dev/null 2>&1; then
+  python3 -m ruff check benches
+else
+  echo "note: ruff not installed (python3 -m pip install ruff); Python lint skipped"
+fi
 mkdir -p target
 log=target/test-output.txt
 cargo test 2>&1 | tee "$log"
