@@ -7,7 +7,9 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use footplant::features::FeatureSet;
 use footplant::svm::testdata::{cmu_takes, synthetic, take_samples};
-use footplant::svm::{libsvm_fit_standardised, subsample, Scaler, Subsample, SvmModel};
+use footplant::svm::{
+    dense_to_nodes, libsvm_fit_standardised, subsample, Scaler, Subsample, SvmModel,
+};
 use libsvm_rs::predict::predict_values;
 use libsvm_rs::SvmNode;
 use std::hint::black_box;
@@ -45,18 +47,7 @@ fn bench(c: &mut Criterion) {
     let qi: Vec<usize> = (0..QUERIES).map(|j| (j * n / QUERIES.min(n)) % n).collect();
     let q_raw = rows(&qi);
     let q_std = sc.transform(&q_raw).expect("transform");
-    let q_nodes: Vec<Vec<SvmNode>> = q_std
-        .chunks_exact(k)
-        .map(|r| {
-            r.iter()
-                .enumerate()
-                .map(|(c, v)| SvmNode {
-                    index: c as i32 + 1,
-                    value: *v,
-                })
-                .collect()
-        })
-        .collect();
+    let q_nodes: Vec<Vec<SvmNode>> = q_std.chunks_exact(k).map(dense_to_nodes).collect();
     eprintln!(
         "[predict] {source}: model with {} support vectors x {k} features, {QUERIES} queries",
         ours.n_support()

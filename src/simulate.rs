@@ -144,18 +144,18 @@ impl ClassNoise {
     }
 }
 
-/// Noise per joint class at the reference depth and a per-take scale of 1.
+/// One value per joint class (serialised as an object with the five class names).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ClassTable {
-    pub foot: ClassNoise,
-    pub ankle: ClassNoise,
-    pub knee: ClassNoise,
-    pub hip: ClassNoise,
-    pub other: ClassNoise,
+pub struct PerClass<T> {
+    pub foot: T,
+    pub ankle: T,
+    pub knee: T,
+    pub hip: T,
+    pub other: T,
 }
 
-impl ClassTable {
-    pub fn get(&self, c: JointClass) -> &ClassNoise {
+impl<T> PerClass<T> {
+    pub fn get(&self, c: JointClass) -> &T {
         match c {
             JointClass::Foot => &self.foot,
             JointClass::Ankle => &self.ankle,
@@ -164,7 +164,7 @@ impl ClassTable {
             JointClass::Other => &self.other,
         }
     }
-    fn get_mut(&mut self, c: JointClass) -> &mut ClassNoise {
+    fn get_mut(&mut self, c: JointClass) -> &mut T {
         match c {
             JointClass::Foot => &mut self.foot,
             JointClass::Ankle => &mut self.ankle,
@@ -174,6 +174,9 @@ impl ClassTable {
         }
     }
 }
+
+/// Noise per joint class at the reference depth and a per-take scale of 1.
+pub type ClassTable = PerClass<ClassNoise>;
 
 /// A point of the depth curve: noise std multiplier at a depth (the joint's camera z).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -295,35 +298,8 @@ impl StateParams {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct StateTable {
-    pub foot: StateParams,
-    pub ankle: StateParams,
-    pub knee: StateParams,
-    pub hip: StateParams,
-    pub other: StateParams,
-}
-
-impl StateTable {
-    pub fn get(&self, c: JointClass) -> &StateParams {
-        match c {
-            JointClass::Foot => &self.foot,
-            JointClass::Ankle => &self.ankle,
-            JointClass::Knee => &self.knee,
-            JointClass::Hip => &self.hip,
-            JointClass::Other => &self.other,
-        }
-    }
-    fn get_mut(&mut self, c: JointClass) -> &mut StateParams {
-        match c {
-            JointClass::Foot => &mut self.foot,
-            JointClass::Ankle => &mut self.ankle,
-            JointClass::Knee => &mut self.knee,
-            JointClass::Hip => &mut self.hip,
-            JointClass::Other => &mut self.other,
-        }
-    }
-}
+/// Tracking-state statistics per joint class.
+pub type StateTable = PerClass<StateParams>;
 
 /// Frame timing of the real sensor clock (Kinder-Gator timestamps).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

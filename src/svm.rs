@@ -778,6 +778,17 @@ fn default_names(k: usize) -> Vec<String> {
     }
 }
 
+/// One dense standardised row as a libsvm row (all columns, 1-based indices).
+pub fn dense_to_nodes(row: &[f64]) -> Vec<SvmNode> {
+    row.iter()
+        .enumerate()
+        .map(|(c, v)| SvmNode {
+            index: c as i32 + 1,
+            value: *v,
+        })
+        .collect()
+}
+
 /// Sparse libsvm rows (all k columns, 1-based) of standardised samples.
 fn nodes(x: &[f64], k: usize, rows: &[usize], sc: &Scaler) -> Vec<Vec<SvmNode>> {
     rows.iter()
@@ -1058,14 +1069,7 @@ pub fn train(
 /// libsvm-rs's own decision value for one standardised row, in our sign convention (planted positive). For
 /// tests and benchmarks that compare the dense predictor with libsvm.
 pub fn libsvm_decision(model: &libsvm_rs::SvmModel, x_std: &[f64]) -> f64 {
-    let nodes: Vec<SvmNode> = x_std
-        .iter()
-        .enumerate()
-        .map(|(c, v)| SvmNode {
-            index: c as i32 + 1,
-            value: *v,
-        })
-        .collect();
+    let nodes = dense_to_nodes(x_std);
     let mut dv = [0.0];
     predict_values(model, &nodes, &mut dv);
     let sign = if model.label.first() == Some(&1) {
@@ -1089,18 +1093,7 @@ pub fn libsvm_fit_standardised(
     }
     let prob = SvmProblem {
         labels: y.iter().map(|b| if *b { 1.0 } else { -1.0 }).collect(),
-        instances: x_std
-            .chunks_exact(k)
-            .map(|r| {
-                r.iter()
-                    .enumerate()
-                    .map(|(c, v)| SvmNode {
-                        index: c as i32 + 1,
-                        value: *v,
-                    })
-                    .collect()
-            })
-            .collect(),
+        instances: x_std.chunks_exact(k).map(dense_to_nodes).collect(),
     };
     let param = nu_param(nu, gamma, &SvmTrainOptions::default());
     check_parameter(&prob, &param).map_err(|e| invalid(format!("nu-SVC: {e}")))?;
