@@ -6,6 +6,25 @@ use crate::experiment::EvalTake;
 use plotters::prelude::*;
 use std::path::Path;
 
+/// The figures' one font, embedded so a figure renders the same on every machine and no system font library
+/// is linked (DejaVu Sans Mono, Bitstream Vera licence: assets/fonts/DejaVu-LICENSE.txt).
+static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSansMono.ttf");
+
+fn register_font() -> Result<()> {
+    static DONE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *DONE.get_or_init(|| {
+        plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT)
+            .is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::InvalidArgument(
+            "figure: the embedded font did not load".into(),
+        ))
+    }
+}
+
 fn err(e: impl std::fmt::Display) -> Error {
     Error::InvalidArgument(format!("figure: {e}"))
 }
@@ -17,8 +36,36 @@ pub fn plant_figure(
     title: &str,
 ) -> Result<()> {
     let a = crate::pipeline::analyse(&et.take, &Default::default())?;
-    let times = &et.take.times;
-    let heights: Vec<Vec<f64>> = (0..2)
+    draw(
+        path,
+        &et.take.times,
+        &toe_heights(&a),
+        &et.truth,
+        detected,
+        title,
+    )
+}
+
+/// The figure of one detection (no ground truth): what `footplant_batch.py` writes beside each take.
+pub fn detection_figure(
+    path: &Path,
+    take: &crate::take::Take,
+    det: &crate::pipeline::Detection,
+    title: &str,
+) -> Result<()> {
+    let none: [Vec<Option<bool>>; 2] = [vec![None; take.n_frames()], vec![None; take.n_frames()]];
+    draw(
+        path,
+        &take.times,
+        &toe_heights(&det.analysis),
+        &none,
+        &det.labels,
+        title,
+    )
+}
+
+fn toe_heights(a: &crate::pipeline::Analysis) -> Vec<Vec<f64>> {
+    (0..2)
         .map(|foot| {
             a.samples.expand(
                 &a.features
@@ -26,7 +73,38 @@ pub fn plant_figure(
                     .unwrap_or_default(),
             )
         })
-        .collect();
+        .collect()
+}
+
+/// Renders into a temporary file beside `path` and renames it, so a failure never leaves half a PNG.
+fn draw(
+    path: &Path,
+    times: &[f64],
+    heights: &[Vec<f64>],
+    truth: &[Vec<Option<bool>>; 2],
+    detected: &[Vec<bool>; 2],
+    title: &str,
+) -> Result<()> {
+    register_font()?;
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".part.png");
+    let tmp = std::path::PathBuf::from(tmp);
+    let res = draw_to(&tmp, times, heights, truth, detected, title)
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e)));
+    if res.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    res
+}
+
+fn draw_to(
+    path: &Path,
+    times: &[f64],
+    heights: &[Vec<f64>],
+    truth: &[Vec<Option<bool>>; 2],
+    detected: &[Vec<bool>; 2],
+    title: &str,
+) -> Result<()> {
     let t_end = times.last().copied().unwrap_or(1.0).max(1e-3);
     let h_max = heights
         .iter()
@@ -79,28 +157,30 @@ pub fn plant_figure(
             }
             rects
         };
-        let truth = &et.truth[foot];
-        chart
-            .draw_series(bar(
-                0.05,
-                &|i| truth[i] == Some(true),
-                RGBColor(60, 160, 60),
-            ))
-            .map_err(err)?
-            .label("true plant")
-            .legend(|(x, y)| {
-                Rectangle::new(
-                    [(x, y - 4), (x + 14, y + 4)],
-                    RGBColor(60, 160, 60).filled(),
-                )
-            });
-        chart
-            .draw_series(bar(
-                0.05,
-                &|i| truth[i] == Some(false),
-                RGBColor(220, 220, 220),
-            ))
-            .map_err(err)?;
+        let truth = &truth[foot];
+        if truth.iter().any(Option::is_some) {
+            chart
+                .draw_series(bar(
+                    0.05,
+                    &|i| truth[i] == Some(true),
+                    RGBColor(60, 160, 60),
+                ))
+                .map_err(err)?
+                .label("true plant")
+                .legend(|(x, y)| {
+                    Rectangle::new(
+                        [(x, y - 4), (x + 14, y + 4)],
+                        RGBColor(60, 160, 60).filled(),
+                    )
+                });
+            chart
+                .draw_series(bar(
+                    0.05,
+                    &|i| truth[i] == Some(false),
+                    RGBColor(220, 220, 220),
+                ))
+                .map_err(err)?;
+        }
         chart
             .draw_series(bar(0.2, &|i| detected[foot][i], RGBColor(40, 90, 200)))
             .map_err(err)?

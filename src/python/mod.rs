@@ -1,38 +1,912 @@
-//! Python bindings (feature `python`): the only place that imports pyo3. The full API (numpy arrays in and
-//! out, the exception hierarchy, GIL release around engine work) is issue 4; this first cut exposes the
-//! version and `read_take_info`, a JSON description of a take, so the wheel builds and imports from day one.
+//! Python bindings (feature `python`): the only place that imports pyo3 and numpy. Conversions, GIL release
+//! and docstrings live here; every algorithm is the engine's. Engine work runs inside `py.detach` on owned
+//! data (borrowed numpy input is copied once into the engine's layout first), so other Python threads run
+//! meanwhile. Errors map through the one table in `errors.rs`.
 
-use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
+mod errors;
+
+use crate::classify::Method;
+use crate::denoise::FilterKind;
+use crate::geom::Vec3;
+use crate::model::Model;
+use crate::pipeline::{self, DetectOptions};
+use crate::segments::SegmentSettings;
+use crate::smooth::SmoothingKind;
+use crate::take::{self, Axis, Format, ReadOptions, Role, Skeleton, Units};
+use errors::{invalid, to_py};
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray3};
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::{Arc, OnceLock};
 
-fn to_py_err(e: crate::Error) -> PyErr {
-    match &e {
-        crate::Error::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound => {
-            PyFileNotFoundError::new_err(e.to_string())
-        }
-        _ => PyValueError::new_err(e.to_string()),
+// ---------------------------------------------------------------------------------------------------------
+// Argument parsing: names -> engine enums, with the accepted values in the message.
+
+fn parse_name<T>(
+    what: &str,
+    s: Option<&str>,
+    f: impl Fn(&str) -> Option<T>,
+    allowed: &str,
+) -> PyResult<Option<T>> {
+    match s {
+        None => Ok(None),
+        Some(s) => f(s)
+            .map(Some)
+            .ok_or_else(|| invalid(format!("{what} must be one of {allowed}, got '{s}'"))),
     }
 }
 
-/// Read a take and return a dict-like JSON string: format, skeleton, frames, units, up axis, joint names.
-#[pyfunction]
-fn read_take_info(py: Python<'_>, path: std::path::PathBuf) -> PyResult<String> {
-    let res = py.detach(|| crate::take::read(&path, &Default::default()));
-    let t = res.map_err(to_py_err)?;
-    let v = serde_json::json!({
-        "format": t.format.name(),
-        "skeleton": t.skeleton.name(),
-        "frames": t.n_frames(),
-        "units": t.units.name(),
-        "up_axis": t.up.name(),
-        "joints": t.joint_names,
-    });
-    Ok(v.to_string())
+fn method_arg(s: Option<&str>) -> PyResult<Option<Method>> {
+    parse_name(
+        "method",
+        s,
+        Method::from_name,
+        "svm, height, velocity, dual, knn",
+    )
 }
+
+fn filter_arg(s: Option<&str>) -> PyResult<Option<FilterKind>> {
+    parse_name("filter", s, FilterKind::from_name, "none, abf-paper, abf")
+}
+
+fn smoothing_arg(s: Option<&str>) -> PyResult<Option<SmoothingKind>> {
+    parse_name(
+        "smoothing",
+        s,
+        |s| match s {
+            "threshold" => Some(SmoothingKind::Threshold),
+            "hmm" => Some(SmoothingKind::Hmm),
+            _ => None,
+        },
+        "threshold, hmm",
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn read_options(
+    format: Option<&str>,
+    units: Option<&str>,
+    up: Option<&str>,
+    fps: Option<f64>,
+    preset: Option<&str>,
+    joint_map: Option<BTreeMap<String, String>>,
+) -> PyResult<ReadOptions> {
+    if let Some(f) = fps {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(invalid(format!("fps must be a positive number, got {f}")));
+        }
+    }
+    Ok(ReadOptions {
+        format: parse_name(
+            "format",
+            format,
+            |s| Format::from_name(s).filter(|f| *f != Format::Array),
+            "csv, utkinect, kinect-v2-stream, bvh, azure-json",
+        )?,
+        units: parse_name("units", units, Units::from_name, "m, cm, mm, in, cmu")?,
+        up: parse_name("up", up, Axis::from_name, "+x, -x, +y, -y, +z, -z")?,
+        fps,
+        preset: parse_name(
+            "preset",
+            preset,
+            Skeleton::from_name,
+            "a skeleton preset name",
+        )?,
+        joint_map,
+    })
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// numpy conversions.
+
+/// (frames, joints, 3) float32 or float64, any memory order or strides -> the engine's frame-major Vec3s.
+/// This is the one copy the API makes of its input.
+fn positions_in(a: &Bound<'_, PyAny>) -> PyResult<(usize, usize, Vec<Vec3>)> {
+    fn collect<T: Copy + Into<f64> + numpy::Element>(
+        r: PyReadonlyArray3<'_, T>,
+    ) -> PyResult<(usize, usize, Vec<Vec3>)> {
+        let v = r.as_array();
+        let (nf, nj, k) = v.dim();
+        if k != 3 {
+            return Err(invalid(format!(
+                "positions must have shape (frames, joints, 3), got ({nf}, {nj}, {k})"
+            )));
+        }
+        let mut out = Vec::with_capacity(nf * nj);
+        for f in 0..nf {
+            for j in 0..nj {
+                out.push([
+                    v[[f, j, 0]].into(),
+                    v[[f, j, 1]].into(),
+                    v[[f, j, 2]].into(),
+                ]);
+            }
+        }
+        Ok((nf, nj, out))
+    }
+    if let Ok(r) = a.extract::<PyReadonlyArray3<'_, f64>>() {
+        return collect(r);
+    }
+    if let Ok(r) = a.extract::<PyReadonlyArray3<'_, f32>>() {
+        return collect(r);
+    }
+    Err(invalid(
+        "positions must be a 3-D numpy array (frames, joints, 3) of float32 or float64",
+    ))
+}
+
+fn bools_in(a: &Bound<'_, PyAny>, n: usize, what: &str) -> PyResult<Vec<bool>> {
+    let arr = if let Ok(r) = a.extract::<PyReadonlyArray1<'_, bool>>() {
+        r.as_array().to_vec()
+    } else if let Ok(r) = a.extract::<PyReadonlyArray1<'_, f64>>() {
+        r.as_array().iter().map(|v| *v >= 0.5).collect()
+    } else if let Ok(r) = a.extract::<PyReadonlyArray1<'_, f32>>() {
+        r.as_array().iter().map(|v| *v >= 0.5).collect()
+    } else if let Ok(r) = a.extract::<PyReadonlyArray1<'_, i64>>() {
+        r.as_array().iter().map(|v| *v != 0).collect()
+    } else if let Ok(r) = a.extract::<PyReadonlyArray1<'_, i32>>() {
+        r.as_array().iter().map(|v| *v != 0).collect()
+    } else if let Ok(r) = a.extract::<PyReadonlyArray1<'_, u8>>() {
+        r.as_array().iter().map(|v| *v != 0).collect()
+    } else if let Ok(v) = a.extract::<Vec<bool>>() {
+        v
+    } else {
+        return Err(invalid(format!(
+            "{what} must be a 1-D array of bool, 0/1 integers or probabilities"
+        )));
+    };
+    if arr.len() != n {
+        return Err(errors::LabelsError::new_err(format!(
+            "{what} has {} values for a take of {n} frames",
+            arr.len()
+        )));
+    }
+    Ok(arr)
+}
+
+fn vec3_array<'py>(py: Python<'py>, v: &[Vec3], nf: usize, nj: usize) -> Bound<'py, PyArray3<f64>> {
+    let flat: Vec<f64> = v.iter().flat_map(|p| p.iter().copied()).collect();
+    // The shape always matches the engine's frame-major layout.
+    Array3::from_shape_vec((nf, nj, 3), flat)
+        .map(|a| a.into_pyarray(py))
+        .unwrap_or_else(|_| PyArray3::zeros(py, (0, 0, 3), false))
+}
+
+fn f64_array<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, v)
+}
+
+/// (left, right) per-frame plant labels.
+type LabelPair<'py> = (Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>);
+
+fn bool_array<'py>(py: Python<'py>, v: &[bool]) -> Bound<'py, PyArray1<bool>> {
+    PyArray1::from_slice(py, v)
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Take
+
+/// A take in footplant's canonical space: metres, +y up, NaN where a joint is missing.
+#[pyclass(frozen, module = "footplant")]
+pub struct Take {
+    inner: Arc<take::Take>,
+}
+
+#[pymethods]
+impl Take {
+    /// The file the take was read from, or None for arrays.
+    #[getter]
+    fn path(&self) -> Option<PathBuf> {
+        self.inner.path.clone()
+    }
+    /// Input layout: csv, utkinect, kinect-v2-stream, bvh, azure-json or array.
+    #[getter]
+    fn format(&self) -> &'static str {
+        self.inner.format.name()
+    }
+    /// Skeleton preset the joint names matched (kinect-v1, kinect-v2, azure, cmu, ...).
+    #[getter]
+    fn skeleton(&self) -> &'static str {
+        self.inner.skeleton.name()
+    }
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.inner.joint_names.clone()
+    }
+    #[getter]
+    fn n_frames(&self) -> usize {
+        self.inner.n_frames()
+    }
+    #[getter]
+    fn n_joints(&self) -> usize {
+        self.inner.n_joints()
+    }
+    /// Units of the source (positions here are always metres).
+    #[getter]
+    fn units(&self) -> &'static str {
+        self.inner.units.name()
+    }
+    /// Up axis of the source (positions here are always +y up).
+    #[getter]
+    fn up_axis(&self) -> &'static str {
+        self.inner.up.name()
+    }
+    /// Median frame rate (frames per second) over distinct times.
+    #[getter]
+    fn fps(&self) -> f64 {
+        1.0 / self.inner.median_dt()
+    }
+    /// Frame times in seconds, shape (frames,).
+    #[getter]
+    fn times<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        f64_array(py, &self.inner.times)
+    }
+    /// Joint positions, shape (frames, joints, 3), metres, +y up, NaN where missing.
+    #[getter]
+    fn positions<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray3<f64>> {
+        vec3_array(
+            py,
+            &self.inner.positions,
+            self.inner.n_frames(),
+            self.inner.n_joints(),
+        )
+    }
+    /// Tracking state per frame and joint: 0 missing, 1 inferred, 2 tracked; shape (frames, joints).
+    #[getter]
+    fn tracking<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<u8>> {
+        let v: Vec<u8> = self.inner.tracking.iter().map(|t| *t as u8).collect();
+        Array2::from_shape_vec((self.inner.n_frames(), self.inner.n_joints()), v)
+            .map(|a| a.into_pyarray(py))
+            .unwrap_or_else(|_| PyArray2::zeros(py, (0, 0), false))
+    }
+    /// Role name -> joint name for the joints footplant recognised (pelvis, left_ankle, ...).
+    #[getter]
+    fn roles(&self) -> BTreeMap<String, String> {
+        Role::ALL
+            .iter()
+            .filter_map(|r| {
+                self.inner
+                    .joint(*r)
+                    .map(|j| (r.name().to_string(), self.inner.joint_names[j].clone()))
+            })
+            .collect()
+    }
+    /// Metadata the reader kept (e.g. a masked calibration frame), as strings.
+    #[getter]
+    fn metadata(&self) -> BTreeMap<String, String> {
+        self.inner.metadata.clone()
+    }
+    fn __len__(&self) -> usize {
+        self.inner.n_frames()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "<footplant.Take {} ({}, {} frames x {} joints, {:.1} fps)>",
+            self.inner.name(),
+            self.inner.format.name(),
+            self.inner.n_frames(),
+            self.inner.n_joints(),
+            1.0 / self.inner.median_dt()
+        )
+    }
+}
+
+fn wrap_take(t: take::Take) -> Take {
+    Take { inner: Arc::new(t) }
+}
+
+/// Read a take from a file (.csv, .txt, .json, .bvh; every layout the CLI reads).
+#[pyfunction]
+#[pyo3(signature = (path, *, format=None, units=None, up=None, fps=None, preset=None, joint_map=None))]
+#[allow(clippy::too_many_arguments)]
+fn read_take(
+    py: Python<'_>,
+    path: PathBuf,
+    format: Option<&str>,
+    units: Option<&str>,
+    up: Option<&str>,
+    fps: Option<f64>,
+    preset: Option<&str>,
+    joint_map: Option<BTreeMap<String, String>>,
+) -> PyResult<Take> {
+    let opts = read_options(format, units, up, fps, preset, joint_map)?;
+    py.detach(|| take::read(&path, &opts))
+        .map(wrap_take)
+        .map_err(to_py)
+}
+
+/// A take from positions in memory: `positions` (frames, joints, 3) float32/float64 in any memory order,
+/// `joint_names` naming the joints (roles are found by the same name presets as for files). Units and up
+/// axis are detected unless given; times in seconds, or `fps` (default 30).
+#[pyfunction]
+#[pyo3(signature = (positions, joint_names, *, times=None, fps=None, units=None, up=None, preset=None, joint_map=None))]
+#[allow(clippy::too_many_arguments)]
+fn take_from_arrays(
+    py: Python<'_>,
+    positions: &Bound<'_, PyAny>,
+    joint_names: Vec<String>,
+    times: Option<Vec<f64>>,
+    fps: Option<f64>,
+    units: Option<&str>,
+    up: Option<&str>,
+    preset: Option<&str>,
+    joint_map: Option<BTreeMap<String, String>>,
+) -> PyResult<Take> {
+    let (_, nj, pos) = positions_in(positions)?;
+    if nj != joint_names.len() {
+        return Err(invalid(format!(
+            "positions have {nj} joints but {} joint names were given",
+            joint_names.len()
+        )));
+    }
+    let opts = read_options(None, units, up, fps, preset, joint_map)?;
+    py.detach(|| take::from_positions(joint_names, pos, times, &opts))
+        .map(wrap_take)
+        .map_err(to_py)
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Model
+
+/// A trained footplant model (thresholds, KNN reference set, nu-SVM, filter and smoothing settings).
+#[pyclass(frozen, module = "footplant")]
+pub struct FootplantModel {
+    inner: Arc<Model>,
+    /// "default", the file it was loaded from, "<string>" or "trained"; recorded by `detect` for provenance.
+    origin: String,
+}
+
+fn embedded_model() -> PyResult<Arc<Model>> {
+    static M: OnceLock<std::result::Result<Arc<Model>, String>> = OnceLock::new();
+    M.get_or_init(|| Model::embedded().map(Arc::new).map_err(|e| e.to_string()))
+        .clone()
+        .map_err(errors::ModelError::new_err)
+}
+
+#[pymethods]
+impl FootplantModel {
+    /// The default model embedded in the library (trained on permissively licensed mocap only).
+    #[staticmethod]
+    fn default() -> PyResult<Self> {
+        Ok(FootplantModel {
+            inner: embedded_model()?,
+            origin: "default".into(),
+        })
+    }
+    /// Load a model JSON file; another version or a corrupt file raises ModelError.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        py.detach(|| Model::load(&path))
+            .map(|m| FootplantModel {
+                inner: Arc::new(m),
+                origin: path.display().to_string(),
+            })
+            .map_err(to_py)
+    }
+    /// Parse a model from its JSON text.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        Model::from_json(text, "<string>")
+            .map(|m| FootplantModel {
+                inner: Arc::new(m),
+                origin: "<string>".into(),
+            })
+            .map_err(to_py)
+    }
+    fn to_json(&self) -> String {
+        self.inner.to_json()
+    }
+    /// Write the model as JSON (atomically: a failure leaves any previous file intact).
+    fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let m = self.inner.clone();
+        py.detach(|| crate::output::write_atomic(&path, m.to_json().as_bytes()))
+            .map_err(to_py)
+    }
+    #[getter]
+    fn version(&self) -> u32 {
+        self.inner.version
+    }
+    #[getter]
+    fn feature_set(&self) -> &'static str {
+        self.inner.feature_set.name()
+    }
+    #[getter]
+    fn default_method(&self) -> &'static str {
+        self.inner.default_method.name()
+    }
+    /// Methods this model can run (thresholds always; knn and svm when trained).
+    #[getter]
+    fn methods(&self) -> Vec<&'static str> {
+        let mut v = vec!["height", "velocity", "dual"];
+        if self.inner.knn.is_some() {
+            v.push("knn");
+        }
+        if self.inner.svm.is_some() {
+            v.push("svm");
+        }
+        v
+    }
+    #[getter]
+    fn filter(&self) -> &'static str {
+        self.inner.filter.kind.name()
+    }
+    /// Where the model came from: command, data, licences, metrics (a dict).
+    #[getter]
+    fn provenance<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let s =
+            serde_json::to_string(&self.inner.provenance).map_err(|e| invalid(e.to_string()))?;
+        py.import("json")?.call_method1("loads", (s,))
+    }
+    /// "default", the path it was loaded from, "<string>" or "trained".
+    #[getter]
+    fn origin(&self) -> String {
+        self.origin.clone()
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "<footplant.FootplantModel v{} {} default={} methods={:?}>",
+            self.inner.version,
+            self.inner.feature_set.name(),
+            self.inner.default_method.name(),
+            self.methods()
+        )
+    }
+}
+
+fn model_or_default(model: Option<&FootplantModel>) -> PyResult<Arc<Model>> {
+    match model {
+        Some(m) => Ok(m.inner.clone()),
+        None => embedded_model(),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Ground, features, denoise
+
+/// The floor plane: `normal . p + offset = height above the floor` (canonical space, metres).
+#[pyclass(frozen, module = "footplant", get_all)]
+pub struct Ground {
+    normal: (f64, f64, f64),
+    offset: f64,
+    /// "file" (the sensor's floor plane), "estimated" (robust fit) or "fallback".
+    source: &'static str,
+    residual_m: f64,
+    inlier_fraction: f64,
+    tilt_from_skeleton_deg: f64,
+}
+
+fn wrap_ground(g: &crate::ground::Ground) -> Ground {
+    let n = g.plane.normal;
+    Ground {
+        normal: (n[0], n[1], n[2]),
+        offset: g.plane.d,
+        source: match g.source {
+            crate::ground::GroundSource::File => "file",
+            crate::ground::GroundSource::Estimated => "estimated",
+            crate::ground::GroundSource::Fallback => "fallback",
+        },
+        residual_m: g.residual_m,
+        inlier_fraction: g.inlier_fraction,
+        tilt_from_skeleton_deg: g.tilt_from_skeleton_deg,
+    }
+}
+
+#[pymethods]
+impl Ground {
+    fn __repr__(&self) -> String {
+        format!(
+            "<footplant.Ground normal=({:.3}, {:.3}, {:.3}) offset={:.3} source={} residual={:.3} m>",
+            self.normal.0, self.normal.1, self.normal.2, self.offset, self.source, self.residual_m
+        )
+    }
+}
+
+fn filter_settings(model: &Model, filter: Option<FilterKind>) -> crate::denoise::FilterSettings {
+    let mut f = model.filter;
+    if let Some(k) = filter {
+        f.kind = k;
+    }
+    f
+}
+
+/// Denoise every joint with the adaptive bilateral filter; returns positions (frames, joints, 3), canonical
+/// metres, NaN where the input was missing. `filter`: "abf" (default), "abf-paper" or "none".
+#[pyfunction]
+#[pyo3(signature = (take, *, filter="abf"))]
+fn denoise<'py>(py: Python<'py>, take: &Take, filter: &str) -> PyResult<Bound<'py, PyArray3<f64>>> {
+    let kind = filter_arg(Some(filter))?.unwrap_or(FilterKind::Abf);
+    let t = take.inner.clone();
+    let out = py.detach(|| {
+        let samples = crate::sampling::Samples::from_take(&t);
+        let settings = crate::denoise::FilterSettings {
+            kind,
+            ..Default::default()
+        };
+        let filtered = crate::denoise::denoise(&samples, &settings);
+        // Back to one row per input frame (repeated input frames share their sample's values).
+        let nj = samples.n_joints;
+        let per_sample: Vec<Vec<Vec3>> = filtered.chunks(nj).map(<[Vec3]>::to_vec).collect();
+        samples.expand(&per_sample).concat()
+    });
+    Ok(vec3_array(
+        py,
+        &out,
+        take.inner.n_frames(),
+        take.inner.n_joints(),
+    ))
+}
+
+/// The floor plane the engine finds for a take (the file's own plane when it has one).
+#[pyfunction]
+#[pyo3(signature = (take, *, filter=None, model=None))]
+fn ground(
+    py: Python<'_>,
+    take: &Take,
+    filter: Option<&str>,
+    model: Option<&FootplantModel>,
+) -> PyResult<Ground> {
+    let m = model_or_default(model)?;
+    let fs = filter_settings(&m, filter_arg(filter)?);
+    let t = take.inner.clone();
+    let a = py.detach(|| pipeline::analyse(&t, &fs)).map_err(to_py)?;
+    Ok(wrap_ground(&a.ground))
+}
+
+/// Per-frame foot features for plotting or your own models: a dict with `names` (list of column names),
+/// `left` and `right` (arrays of shape (frames, len(names))) and `times`.
+#[pyfunction]
+#[pyo3(signature = (take, *, filter=None, model=None))]
+fn features<'py>(
+    py: Python<'py>,
+    take: &Take,
+    filter: Option<&str>,
+    model: Option<&FootplantModel>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = model_or_default(model)?;
+    let fs = filter_settings(&m, filter_arg(filter)?);
+    let t = take.inner.clone();
+    let (names, feet) = py
+        .detach(|| {
+            pipeline::analyse(&t, &fs).map(|a| {
+                let f = &a.features;
+                let names: Vec<&'static str> = f.set.names();
+                let feet: Vec<Vec<f64>> = (0..2)
+                    .map(|foot| {
+                        let rows: Vec<Vec<f64>> =
+                            (0..f.n).map(|i| f.row(foot, i).to_vec()).collect();
+                        a.samples.expand(&rows).concat()
+                    })
+                    .collect();
+                (names, feet)
+            })
+        })
+        .map_err(to_py)?;
+    let d = PyDict::new(py);
+    let k = names.len();
+    let nf = t.n_frames();
+    d.set_item("names", PyList::new(py, &names)?)?;
+    for (foot, v) in ["left", "right"].into_iter().zip(feet) {
+        let arr = Array2::from_shape_vec((nf, k), v).map_err(|e| invalid(e.to_string()))?;
+        d.set_item(foot, arr.into_pyarray(py))?;
+    }
+    d.set_item("times", f64_array(py, &t.times))?;
+    Ok(d)
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Detection
+
+/// Foot plants of one take: per-frame labels and probabilities per foot, plant segments, and the settings
+/// used. `to_csv()` gives exactly the `footplant detect` CSV.
+#[pyclass(frozen, module = "footplant")]
+pub struct Detection {
+    take: Arc<take::Take>,
+    det: Arc<pipeline::Detection>,
+    model_name: String,
+}
+
+#[pymethods]
+impl Detection {
+    /// Planted per frame, left foot (bool array, shape (frames,)).
+    #[getter]
+    fn left<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        bool_array(py, &self.det.labels[0])
+    }
+    #[getter]
+    fn right<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        bool_array(py, &self.det.labels[1])
+    }
+    /// Probability of a plant per frame, left foot (float64, shape (frames,)).
+    #[getter]
+    fn left_p<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        f64_array(py, &self.det.probs[0])
+    }
+    #[getter]
+    fn right_p<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        f64_array(py, &self.det.probs[1])
+    }
+    /// Plants as a dict {"left": [...], "right": [...]} of dicts with start_frame, end_frame (inclusive
+    /// input rows), start_time and end_time (seconds).
+    #[getter]
+    fn segments<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (foot, segs) in ["left", "right"].into_iter().zip(self.det.segments.iter()) {
+            let l = PyList::empty(py);
+            for s in segs {
+                let e = PyDict::new(py);
+                e.set_item("start_frame", s.start_frame)?;
+                e.set_item("end_frame", s.end_frame)?;
+                e.set_item("start_time", s.start_time)?;
+                e.set_item("end_time", s.end_time)?;
+                l.append(e)?;
+            }
+            d.set_item(foot, l)?;
+        }
+        Ok(d)
+    }
+    #[getter]
+    fn method(&self) -> &'static str {
+        self.det.method.name()
+    }
+    #[getter]
+    fn filter(&self) -> &'static str {
+        self.det.filter.kind.name()
+    }
+    #[getter]
+    fn min_plant_s(&self) -> f64 {
+        self.det.segment_settings.min_plant_s
+    }
+    #[getter]
+    fn max_gap_s(&self) -> f64 {
+        self.det.segment_settings.max_gap_s
+    }
+    /// "default" for the embedded model, else the model file it was loaded from (when known).
+    #[getter]
+    fn model(&self) -> String {
+        self.model_name.clone()
+    }
+    #[getter]
+    fn ground(&self) -> Ground {
+        wrap_ground(&self.det.ground)
+    }
+    /// The `footplant detect` CSV (frame,time,left,right,left_p,right_p).
+    fn to_csv(&self) -> String {
+        crate::output::detection_csv(&self.take, &self.det)
+    }
+    /// The `footplant detect --segments` JSON.
+    fn segments_json(&self) -> String {
+        crate::output::segments_json(&self.take, &self.det)
+    }
+    /// Write the detect CSV atomically.
+    fn write_csv(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
+        let csv = self.to_csv();
+        py.detach(|| crate::output::write_atomic(&path, csv.as_bytes()))
+            .map_err(to_py)
+    }
+    /// Write a PNG of both feet's toe heights with the detected plant spans (atomically).
+    #[pyo3(signature = (path, *, title=None))]
+    fn write_figure(&self, py: Python<'_>, path: PathBuf, title: Option<String>) -> PyResult<()> {
+        let (t, d) = (self.take.clone(), self.det.clone());
+        let title = title.unwrap_or_else(|| t.name());
+        py.detach(|| crate::plot::detection_figure(&path, &t, &d, &title))
+            .map_err(to_py)
+    }
+    fn __repr__(&self) -> String {
+        let share = |f: usize| {
+            let l = &self.det.labels[f];
+            100.0 * l.iter().filter(|b| **b).count() as f64 / l.len().max(1) as f64
+        };
+        format!(
+            "<footplant.Detection {} frames, method={} left: {} plants ({:.0}% planted), right: {} plants ({:.0}%)>",
+            self.det.labels[0].len(),
+            self.det.method.name(),
+            self.det.segments[0].len(),
+            share(0),
+            self.det.segments[1].len(),
+            share(1)
+        )
+    }
+}
+
+/// Detect foot plants. `model`: a FootplantModel (default: the embedded one); `method`: svm, knn, height,
+/// velocity or dual (default: the model's); `filter`: none, abf-paper or abf; `min_plant_s` / `max_gap_s`:
+/// segment clean-up in seconds; `smoothing`: threshold or hmm.
+#[pyfunction]
+#[pyo3(signature = (take, model=None, *, method=None, filter=None, min_plant_s=None, max_gap_s=None, smoothing=None))]
+#[allow(clippy::too_many_arguments)]
+fn detect(
+    py: Python<'_>,
+    take: &Take,
+    model: Option<&FootplantModel>,
+    method: Option<&str>,
+    filter: Option<&str>,
+    min_plant_s: Option<f64>,
+    max_gap_s: Option<f64>,
+    smoothing: Option<&str>,
+) -> PyResult<Detection> {
+    let m = model_or_default(model)?;
+    let mut seg: SegmentSettings = m.segments;
+    if let Some(v) = min_plant_s {
+        seg.min_plant_s = v;
+    }
+    if let Some(v) = max_gap_s {
+        seg.max_gap_s = v;
+    }
+    let opts = DetectOptions {
+        method: method_arg(method)?,
+        filter: filter_arg(filter)?,
+        segments: Some(seg),
+        smoothing: smoothing_arg(smoothing)?,
+    };
+    let t = take.inner.clone();
+    let mm = m.clone();
+    let det = py
+        .detach(|| pipeline::detect(&t, &mm, &opts))
+        .map_err(to_py)?;
+    Ok(Detection {
+        take: t,
+        det: Arc::new(det),
+        model_name: model
+            .map(|m| m.origin.clone())
+            .unwrap_or_else(|| "default".into()),
+    })
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Labels and training
+
+/// Reference labels for clean mocap (toe or ankle within 4 cm of its floor level and slower than 0.5 m/s,
+/// plants under 0.1 s dropped, gaps up to 0.05 s filled): (left, right) bool arrays.
+#[pyfunction]
+fn reference_labels<'py>(
+    py: Python<'py>,
+    take: &Take,
+) -> PyResult<LabelPair<'py>> {
+    let t = take.inner.clone();
+    let [l, r] = py
+        .detach(|| crate::labels::reference_labels(&t))
+        .map_err(to_py)?;
+    Ok((bool_array(py, &l), bool_array(py, &r)))
+}
+
+/// Read a labels CSV (`frame,left,right`, one row per frame of `take`): (left, right) bool arrays.
+#[pyfunction]
+fn read_labels<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    take: &Take,
+) -> PyResult<LabelPair<'py>> {
+    let n = take.inner.n_frames();
+    let [l, r] = py
+        .detach(|| crate::labels::read_labels(&path, n))
+        .map_err(to_py)?;
+    Ok((bool_array(py, &l), bool_array(py, &r)))
+}
+
+/// Train a model from labelled takes. `labels[i]` is a (left, right) pair of per-frame arrays for
+/// `takes[i]`; `groups[i]` (e.g. a subject id) keeps an actor out of the folds that test it during the
+/// cross-validation of nu and gamma (default: each take its own group). `simulate` > 0 turns each take into
+/// that many Kinect-like copies first (for clean mocap). Returns the model; `model.save(path)` writes it.
+#[pyfunction]
+#[pyo3(signature = (takes, labels, *, groups=None, simulate=0, filter=None, svm=true, knn=true))]
+#[allow(clippy::too_many_arguments)]
+fn train(
+    py: Python<'_>,
+    takes: Vec<PyRef<'_, Take>>,
+    labels: Vec<(Bound<'_, PyAny>, Bound<'_, PyAny>)>,
+    groups: Option<Vec<u32>>,
+    simulate: usize,
+    filter: Option<&str>,
+    svm: bool,
+    knn: bool,
+) -> PyResult<FootplantModel> {
+    if takes.is_empty() {
+        return Err(invalid("train needs at least one labelled take"));
+    }
+    if labels.len() != takes.len() {
+        return Err(invalid(format!(
+            "{} label pairs for {} takes",
+            labels.len(),
+            takes.len()
+        )));
+    }
+    if let Some(g) = &groups {
+        if g.len() != takes.len() {
+            return Err(invalid(format!(
+                "{} groups for {} takes",
+                g.len(),
+                takes.len()
+            )));
+        }
+    }
+    let mut inputs = Vec::with_capacity(takes.len());
+    for (i, (t, (l, r))) in takes.iter().zip(labels.iter()).enumerate() {
+        let n = t.inner.n_frames();
+        let lab = [
+            bools_in(l, n, &format!("labels[{i}] left"))?,
+            bools_in(r, n, &format!("labels[{i}] right"))?,
+        ];
+        let group = groups.as_ref().map(|g| g[i]).unwrap_or(i as u32);
+        inputs.push((t.inner.clone(), lab, group));
+    }
+    let kind = filter_arg(filter)?;
+    let model = py
+        .detach(|| -> crate::Result<Model> {
+            let noise = if simulate > 0 {
+                Some(crate::simulate::NoiseParams::embedded()?)
+            } else {
+                None
+            };
+            let mut training = Vec::new();
+            for (t, lab, group) in inputs {
+                match &noise {
+                    None => training.push(crate::train::TrainingTake {
+                        take: (*t).clone(),
+                        labels: lab,
+                        group,
+                    }),
+                    Some(np) => {
+                        for (tk, l) in
+                            crate::experiment::kinect_like_with(&t, &lab, &t.name(), simulate, np)?
+                        {
+                            training.push(crate::train::TrainingTake {
+                                take: tk,
+                                labels: l,
+                                group,
+                            });
+                        }
+                    }
+                }
+            }
+            let mut cfg = crate::experiment::default_recipe();
+            if let Some(k) = kind {
+                cfg.filter.kind = k;
+            }
+            if !svm {
+                cfg.svm = None;
+                cfg.default_method = if knn { Method::Knn } else { Method::Dual };
+            }
+            if !knn {
+                cfg.knn_points = None;
+            }
+            let (mut m, _rep) = crate::train::train(&training, &cfg)?;
+            m.provenance.command = "footplant.train (Python API)".into();
+            m.provenance.data = training
+                .iter()
+                .map(|t| t.take.name())
+                .collect::<std::collections::BTreeSet<_>>()
+                .into_iter()
+                .collect();
+            Ok(m)
+        })
+        .map_err(to_py)?;
+    Ok(FootplantModel {
+        inner: Arc::new(model),
+        origin: "trained".into(),
+    })
+}
+
+// ---------------------------------------------------------------------------------------------------------
 
 #[pymodule]
 fn footplant(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    m.add_function(wrap_pyfunction!(read_take_info, m)?)?;
+    errors::register(m)?;
+    m.add_class::<Take>()?;
+    m.add_class::<FootplantModel>()?;
+    m.add_class::<Ground>()?;
+    m.add_class::<Detection>()?;
+    m.add_function(wrap_pyfunction!(read_take, m)?)?;
+    m.add_function(wrap_pyfunction!(take_from_arrays, m)?)?;
+    m.add_function(wrap_pyfunction!(denoise, m)?)?;
+    m.add_function(wrap_pyfunction!(ground, m)?)?;
+    m.add_function(wrap_pyfunction!(features, m)?)?;
+    m.add_function(wrap_pyfunction!(detect, m)?)?;
+    m.add_function(wrap_pyfunction!(reference_labels, m)?)?;
+    m.add_function(wrap_pyfunction!(read_labels, m)?)?;
+    m.add_function(wrap_pyfunction!(train, m)?)?;
     Ok(())
 }

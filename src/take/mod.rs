@@ -45,6 +45,8 @@ pub enum Format {
     Bvh,
     /// Azure Kinect Body Tracking SDK offline-processor JSON.
     AzureJson,
+    /// Positions handed over in memory (the Python API, Blender armatures); never sniffed from a file.
+    Array,
 }
 
 impl Format {
@@ -55,6 +57,7 @@ impl Format {
             Format::KinectV2Stream => "kinect-v2-stream",
             Format::Bvh => "bvh",
             Format::AzureJson => "azure-json",
+            Format::Array => "array",
         }
     }
     pub fn from_name(s: &str) -> Option<Format> {
@@ -752,7 +755,54 @@ pub fn parse(bytes: &[u8], format: Format) -> Result<RawTake> {
         Format::UtKinect | Format::KinectV2Stream => text::parse(bytes, format),
         Format::Bvh => bvh::parse(bytes),
         Format::AzureJson => azure::parse(bytes),
+        Format::Array => Err(Error::InvalidArgument(
+            "format 'array' is for positions passed in memory, not a file layout".into(),
+        )),
     }
+}
+
+/// A take from positions in memory (frame-major `n_frames * joint_names.len()`, in the units and axes given by
+/// `opts` or detected as for files) with optional per-frame times in seconds (else `opts.fps`, default 30).
+/// Validation, unit/axis detection and role mapping are the file readers' own, so an array behaves exactly
+/// like the same numbers read from a CSV.
+pub fn from_positions(
+    joint_names: Vec<String>,
+    positions: Vec<Vec3>,
+    times: Option<Vec<f64>>,
+    opts: &ReadOptions,
+) -> Result<Take> {
+    let nj = joint_names.len();
+    if nj == 0 || !positions.len().is_multiple_of(nj) {
+        return Err(Error::InvalidArgument(format!(
+            "{} positions do not split into frames of {nj} joints",
+            positions.len()
+        )));
+    }
+    let nf = positions.len() / nj;
+    if let Some(t) = &times {
+        if t.len() != nf {
+            return Err(Error::InvalidArgument(format!(
+                "{} times for {nf} frames",
+                t.len()
+            )));
+        }
+        if let Some(i) = t.iter().position(|v| !v.is_finite()) {
+            return Err(Error::BadValue {
+                at: Location::frame(i),
+                message: "time is not finite".into(),
+            });
+        }
+        if let Some(i) = t.windows(2).position(|w| w[1] < w[0]) {
+            return Err(Error::BadValue {
+                at: Location::frame(i + 1),
+                message: format!("time goes backwards ({} s after {} s)", t[i + 1], t[i]),
+            });
+        }
+    }
+    let mut raw = RawTake::new(Format::Array, joint_names);
+    raw.positions = positions;
+    raw.times = times;
+    raw.finish(None, opts)
 }
 
 /// Read a take from bytes (the file name is only used for messages and format sniffing).

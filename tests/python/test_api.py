@@ -1,0 +1,252 @@
+"""The wheel's API without Blender: numpy in and out, the exception table, GIL release, model files.
+
+Run by scripts/test_python.sh against the freshly built wheel. Real takes come from ../shared/data and the
+tests that need them skip with a message when it is absent; the bundled CMU sample is always there.
+"""
+
+import subprocess
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import footplant as fp
+
+ROOT = Path(__file__).resolve().parents[2]
+SAMPLE = ROOT / "data" / "sample" / "cmu_02_01_walk.bvh"
+DATA = ROOT.parent / "shared" / "data"
+CLI = ROOT / "target" / "release" / "footplant"
+
+
+def real(rel: str) -> Path:
+    p = DATA / rel
+    if not p.exists():
+        pytest.skip(f"real data not found: {p} (only present inside the workplace)")
+    return p
+
+
+def kinect_take() -> Path:
+    d = real("kinect_v1/kinder_gator/Adults")
+    files = sorted(d.glob("*Walk-in-place*.csv"))
+    if not files:
+        pytest.skip(f"no walk-in-place take under {d}")
+    return files[0]
+
+
+def test_read_take_canonical_arrays():
+    t = fp.read_take(SAMPLE)
+    assert t.format == "bvh" and t.n_frames == 344 and len(t) == 344
+    assert t.positions.shape == (344, t.n_joints, 3) and t.positions.dtype == np.float64
+    assert t.times.shape == (344,) and abs(t.fps - 120.0) < 0.01
+    assert t.tracking.shape == (344, t.n_joints)
+    assert t.roles["left_ankle"] == "LeftFoot" and t.roles["pelvis"] == "Hips"
+    # Canonical space: +y up, metres: the pelvis is roughly a metre above the ankles.
+    p = t.positions
+    hip = p[1:, t.joint_names.index("Hips"), 1]
+    ankle = p[1:, t.joint_names.index("LeftFoot"), 1]
+    assert 0.6 < float(np.nanmedian(hip - ankle)) < 1.2
+
+
+def test_detect_matches_cli_csv(tmp_path):
+    if not CLI.exists():
+        pytest.skip(f"{CLI} not built (cargo build --release)")
+    take = kinect_take()
+    out = tmp_path / "cli.csv"
+    subprocess.run([str(CLI), "detect", str(take), "-o", str(out), "--quiet"], check=True)
+    d = fp.detect(fp.read_take(take))
+    assert d.to_csv() == out.read_text()
+    assert d.model == "default" and d.method == "svm"
+    lines = out.read_text().splitlines()
+    assert len(lines) - 1 == len(d.left)
+    # The CSV's 0/1 columns are the arrays.
+    left = np.array([int(r.split(",")[2]) for r in lines[1:]], dtype=bool)
+    assert np.array_equal(left, d.left)
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+@pytest.mark.parametrize("order", ["C", "F", "strided"])
+def test_arrays_any_dtype_and_memory_order(dtype, order):
+    t = fp.read_take(kinect_take())
+    p = t.positions
+    if order == "F":
+        a = np.asfortranarray(p.astype(dtype))
+    elif order == "strided":
+        big = np.zeros((p.shape[0], p.shape[1] * 2, 3), dtype=dtype)
+        big[:, ::2, :] = p
+        a = big[:, ::2, :]
+        assert not a.flags["C_CONTIGUOUS"]
+    else:
+        a = np.ascontiguousarray(p.astype(dtype))
+    t2 = fp.take_from_arrays(a, t.joint_names, times=t.times)
+    assert t2.format == "array" and t2.n_frames == t.n_frames
+    d1, d2 = fp.detect(t), fp.detect(t2)
+    tol = 1e-6 if dtype == np.float64 else 1e-3
+    assert np.nanmax(np.abs(t2.positions - t.positions)) < tol
+    agree = np.mean(d1.left == d2.left)
+    assert agree == 1.0 if dtype == np.float64 else agree > 0.99
+
+
+def test_detection_arrays_and_segments():
+    d = fp.detect(fp.read_take(kinect_take()), min_plant_s=0.2)
+    assert d.left.dtype == np.bool_ and d.left_p.dtype == np.float64
+    assert ((d.left_p >= 0) & (d.left_p <= 1)).all()
+    segs = d.segments
+    assert set(segs) == {"left", "right"}
+    for foot in ("left", "right"):
+        labels = getattr(d, foot)
+        for s in segs[foot]:
+            assert labels[s["start_frame"] : s["end_frame"] + 1].all()
+            assert s["end_time"] - s["start_time"] >= 0.2 - 1e-6 or s["start_frame"] == 0
+        assert sum(s["end_frame"] - s["start_frame"] + 1 for s in segs[foot]) == int(labels.sum())
+    assert abs(d.min_plant_s - 0.2) < 1e-12
+
+
+@pytest.mark.parametrize("method", ["svm", "knn", "height", "velocity", "dual"])
+def test_every_method_runs(method):
+    d = fp.detect(fp.read_take(SAMPLE), method=method)
+    assert d.method == method and d.left.shape == (344,)
+    # A walk: both feet spend part of the time planted and part in the air.
+    assert 0.2 < d.left.mean() < 0.9 and 0.2 < d.right.mean() < 0.9
+
+
+def test_denoise_ground_features():
+    t = fp.read_take(kinect_take())
+    raw = t.positions
+    for kind in ("abf", "abf-paper", "none"):
+        f = fp.denoise(t, filter=kind)
+        assert f.shape == raw.shape
+        ok = ~np.isnan(raw)
+        if kind == "none":
+            assert np.allclose(f[ok], raw[ok])
+    # The filter smooths: frame-to-frame jitter of a foot joint drops.
+    j = t.joint_names.index(t.roles["left_toe"])
+    f = fp.denoise(t)
+    jit = lambda a: np.nanmedian(np.abs(np.diff(a[:, j, :], n=2, axis=0)))  # noqa: E731
+    assert jit(f) < jit(raw)
+    g = fp.ground(t)
+    n = np.array(g.normal)
+    assert abs(np.linalg.norm(n) - 1) < 1e-9 and n[1] > 0.9
+    assert g.source in ("file", "estimated", "fallback")
+    feats = fp.features(t)
+    assert feats["left"].shape == (t.n_frames, len(feats["names"]))
+    assert "toe_height_rel" in feats["names"]
+
+
+def test_errors_are_typed(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        fp.read_take(tmp_path / "missing.csv")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("")
+    with pytest.raises(fp.TakeContentError) as e:
+        fp.read_take(bad)
+    assert str(bad) in str(e.value)
+    ragged = tmp_path / "ragged.csv"
+    ragged.write_text("HipLeft X,HipLeft Y\n1,2\n1\n")
+    with pytest.raises(fp.FootplantError):
+        fp.read_take(ragged)
+    with pytest.raises(fp.InvalidArgumentError):
+        fp.take_from_arrays(np.zeros((3, 2)), ["a", "b"])
+    with pytest.raises(fp.InvalidArgumentError):
+        fp.take_from_arrays(np.zeros((3, 2, 3), dtype=np.int32), ["a", "b"])
+    with pytest.raises(fp.InvalidArgumentError):
+        fp.read_take(SAMPLE, units="furlongs")
+    with pytest.raises(fp.InvalidArgumentError):
+        fp.detect(fp.read_take(SAMPLE), method="magic")
+    t = fp.read_take(SAMPLE)
+    pos = t.positions.copy()
+    pos[5, 3, 1] = np.inf
+    with pytest.raises(fp.BadValueError) as e:
+        fp.take_from_arrays(pos, t.joint_names)
+    assert "frame 5" in str(e.value)
+    with pytest.raises(fp.TakeContentError):
+        fp.take_from_arrays(np.random.rand(10, 2, 3), ["a", "b"])
+    model = tmp_path / "m.json"
+    model.write_text('{"format": "footplant-model", "version": 999}')
+    with pytest.raises(fp.ModelError):
+        fp.FootplantModel.load(model)
+    model.write_text(fp.FootplantModel.default().to_json()[:500])
+    with pytest.raises(fp.ModelError):
+        fp.FootplantModel.load(model)
+    assert issubclass(fp.TakeFormatError, fp.FootplantError)
+    assert not issubclass(fp.FootplantError, (ValueError, OSError))
+
+
+def test_model_round_trip_and_train(tmp_path):
+    m = fp.FootplantModel.default()
+    assert "svm" in m.methods and m.origin == "default"
+    assert any("cmu" in d for d in m.provenance["data"])
+    p = tmp_path / "copy.json"
+    m.save(p)
+    m2 = fp.FootplantModel.load(p)
+    assert m2.to_json() == m.to_json() and m2.origin == str(p)
+    # Train a thresholds+KNN model on the clean sample's reference labels and check it detects them back.
+    t = fp.read_take(SAMPLE)
+    left, right = fp.reference_labels(t)
+    assert 0.2 < left.mean() < 0.9
+    trained = fp.train([t], [(left, right)], svm=False)
+    assert trained.default_method == "knn" and "svm" not in trained.methods
+    d = fp.detect(t, trained, method="dual")
+    assert np.mean(d.left == left) > 0.85
+    assert fp.detect(t, trained).model == "trained"
+    with pytest.raises(fp.LabelsError):
+        fp.train([t], [(left[:-1], right)], svm=False)
+
+
+def test_labels_csv(tmp_path):
+    t = fp.read_take(SAMPLE)
+    d = fp.detect(t)
+    p = tmp_path / "plants.csv"
+    d.write_csv(p)
+    left, right = fp.read_labels(p, t)
+    assert np.array_equal(left, d.left) and np.array_equal(right, d.right)
+    png = tmp_path / "plants.png"
+    d.write_figure(png)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def long_take(n_copies: int = 12):
+    t = fp.read_take(kinect_take())
+    p = np.concatenate([t.positions] * n_copies)
+    return fp.take_from_arrays(p, t.joint_names, fps=30.0)
+
+
+def test_gil_released_during_detect():
+    take = long_take()
+    done = threading.Event()
+    result = {}
+
+    def work():
+        t0 = time.perf_counter()
+        result["det"] = fp.detect(take)
+        result["secs"] = time.perf_counter() - t0
+        done.set()
+
+    ticks = 0
+    th = threading.Thread(target=work)
+    th.start()
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0.001)
+    th.join()
+    # With the GIL held for the whole detection this thread could not wake up until it finished; released,
+    # it ticks throughout (about one tick per millisecond, a fifth of that on a loaded machine).
+    assert result["secs"] > 0.02
+    assert ticks > 0.2 * result["secs"] * 1000
+
+
+def test_two_detections_in_threads_match_sequential():
+    takes = [long_take(4), fp.read_take(SAMPLE)]
+    seq = [fp.detect(t).to_csv() for t in takes]
+    out: list[str | None] = [None, None]
+
+    def run(i):
+        out[i] = fp.detect(takes[i]).to_csv()
+
+    ths = [threading.Thread(target=run, args=(i,)) for i in range(2)]
+    for th in ths:
+        th.start()
+    for th in ths:
+        th.join()
+    assert out == seq
