@@ -33,6 +33,8 @@ fn ext(f: Format) -> &'static str {
         Format::UtKinect | Format::KinectV2Stream => "txt",
         Format::Bvh => "bvh",
         Format::AzureJson => "json",
+        // Never a file: the in-memory format is not in FORMATS.
+        Format::Array => "npy",
     }
 }
 
