@@ -187,6 +187,7 @@ fn seed(f: Format) -> Vec<u8> {
         Format::KinectV2Stream => seed_v2_stream(),
         Format::Bvh => seed_bvh(),
         Format::AzureJson => seed_azure(),
+        Format::Array => Vec::new(),
     }
 }
 
