@@ -761,10 +761,7 @@ fn detect(
 /// Reference labels for clean mocap (toe or ankle within 4 cm of its floor level and slower than 0.5 m/s,
 /// plants under 0.1 s dropped, gaps up to 0.05 s filled): (left, right) bool arrays.
 #[pyfunction]
-fn reference_labels<'py>(
-    py: Python<'py>,
-    take: &Take,
-) -> PyResult<LabelPair<'py>> {
+fn reference_labels<'py>(py: Python<'py>, take: &Take) -> PyResult<LabelPair<'py>> {
     let t = take.inner.clone();
     let [l, r] = py
         .detach(|| crate::labels::reference_labels(&t))
@@ -774,11 +771,7 @@ fn reference_labels<'py>(
 
 /// Read a labels CSV (`frame,left,right`, one row per frame of `take`): (left, right) bool arrays.
 #[pyfunction]
-fn read_labels<'py>(
-    py: Python<'py>,
-    path: PathBuf,
-    take: &Take,
-) -> PyResult<LabelPair<'py>> {
+fn read_labels<'py>(py: Python<'py>, path: PathBuf, take: &Take) -> PyResult<LabelPair<'py>> {
     let n = take.inner.n_frames();
     let [l, r] = py
         .detach(|| crate::labels::read_labels(&path, n))

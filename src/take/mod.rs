@@ -800,6 +800,9 @@ pub fn from_positions(
         }
     }
     let mut raw = RawTake::new(Format::Array, joint_names);
+    // Arrays come from anywhere (Blender's BVH importer keeps a CMU file's own units): every unit is a
+    // candidate for the leg-length rule.
+    raw.units_allowed = vec![Units::M, Units::Cm, Units::Mm, Units::Inch, Units::Cmu];
     raw.positions = positions;
     raw.times = times;
     raw.finish(None, opts)

@@ -1,0 +1,74 @@
+"""Labelling (mark / clear a plant over a frame range, editing the keyed properties) and retraining from
+labelled armatures."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core import names, plan
+from ..engine import fp
+from . import anim
+from .detect import DetectError, apply_markers, plants_action, take_for
+
+
+def label_range(context, obj, feet, start: int, end: int, planted: bool) -> int:
+    """Set footplant_<foot> to 0/1 on the keys in [start, end]; returns how many keys changed. The markers
+    of the edited feet are rebuilt from the new labels."""
+    action, slot = plants_action(obj)
+    coll = anim.fcurves(action, slot)
+    changed = 0
+    new_markers = []
+    for foot in feet:
+        path = f'["{names.PROP_PLANT[foot]}"]'
+        cur = anim.read_curve(coll, path)
+        if cur is None:
+            raise DetectError(
+                f"{obj.name}: no {names.PROP_PLANT[foot]} keys yet; run Detect Foot Plants first"
+            )
+        frames, values = cur
+        new = plan.relabel(values, frames, start, end, planted)
+        changed += int(np.count_nonzero(new != values))
+        anim.write_curve(coll, path, 0, frames, new, "CONSTANT", "Footplant")
+        first = int(frames.min()) if len(frames) else 1
+        labels = plan.labels_at_rows(frames, new, first, int(frames.max()) - first + 1 if len(frames) else 0)
+        new_markers += plan.plant_markers(foot, labels, first)
+    apply_markers(context.scene, new_markers, feet)
+    return changed
+
+
+def labels_of(obj, n_rows: int, first: int):
+    action, slot = anim.active(obj)
+    if action is None:
+        return None
+    coll = anim.fcurves(action, slot)
+    out = []
+    for foot in names.FEET:
+        cur = anim.read_curve(coll, f'["{names.PROP_PLANT[foot]}"]')
+        if cur is None:
+            return None
+        out.append(plan.labels_at_rows(cur[0], cur[1], first, n_rows))
+    return tuple(out)
+
+
+def train_from(context, objects, out_path: str, report=print):
+    engine = fp()
+    takes, labels, groups, used = [], [], [], []
+    for obj in objects:
+        if obj.type != "ARMATURE":
+            continue
+        take, first = take_for(context, obj)
+        lab = labels_of(obj, take.n_frames, first)
+        if lab is None:
+            continue
+        takes.append(take)
+        labels.append(lab)
+        # Grouped cross-validation by source file (one group per armature when imported from arrays).
+        src = obj.get(names.PROP_SOURCE) or obj.name
+        groups.append(sorted({*(o.get(names.PROP_SOURCE) or o.name for o in objects)}).index(src))
+        used.append(obj.name)
+    if not takes:
+        raise DetectError("no selected armature has footplant_left/right keys to learn from")
+    model = engine.train(takes, labels, groups=groups, svm=len(takes) >= 2)
+    model.save(out_path)
+    report({"INFO"}, f"footplant: trained on {len(takes)} armatures ({', '.join(used)}); saved {out_path}")
+    return model

@@ -1,0 +1,261 @@
+"""Operators: thin shells that read their properties, call the parse/plan/apply functions and report.
+
+Every operator is undoable (REGISTER, UNDO); the engine work (parsing, detection, training) runs before the
+scene is touched, so an error leaves the scene as it was and arrives as a report, never a traceback.
+"""
+
+from __future__ import annotations
+
+import bpy
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
+from bpy_extras.io_utils import ImportHelper
+
+from ..core import names
+from ..engine import EngineMissing, fp
+from . import detect as detect_mod
+from . import importer
+from . import labels as labels_mod
+
+METHODS = [
+    (
+        "MODEL",
+        "Model default",
+        "The method the model was trained to use (the learned nu-SVM for the default model)",
+    ),
+    ("svm", "SVM", "Learned nu-SVM classifier (RBF kernel)"),
+    ("knn", "KNN", "K nearest neighbours over windows of foot positions (Ikemoto et al. 2006)"),
+    ("height", "Height", "Threshold on the foot's height above the floor"),
+    ("velocity", "Velocity", "Threshold on the foot's speed"),
+    ("dual", "Height + velocity", "Both thresholds"),
+]
+FILTERS = [
+    ("MODEL", "Model default", "The filter the model was trained with"),
+    ("abf", "Adaptive bilateral", "Robust adaptive bilateral filter"),
+    ("abf-paper", "Bilateral (paper)", "The paper's adaptive bilateral filter, literally"),
+    ("none", "None", "No denoising"),
+]
+
+
+def _errors():
+    try:
+        engine = fp()
+    except EngineMissing:
+        return (EngineMissing,)
+    return (engine.FootplantError, OSError, detect_mod.DetectError, EngineMissing)
+
+
+def _prefs(context):
+    addon = context.preferences.addons.get(__package__.rsplit(".", 1)[0])
+    return addon.preferences if addon is not None else None
+
+
+def _armature(context):
+    obj = context.active_object
+    if obj is None or obj.type != "ARMATURE":
+        return None
+    return obj
+
+
+class _Progress:
+    def __init__(self, context):
+        self.wm = context.window_manager
+
+    def __enter__(self):
+        if self.wm is not None:
+            self.wm.progress_begin(0.0, 1.0)
+        return self
+
+    def __call__(self, x: float) -> None:
+        if self.wm is not None:
+            self.wm.progress_update(x)
+
+    def __exit__(self, *exc):
+        if self.wm is not None:
+            self.wm.progress_end()
+
+
+class FOOTPLANT_OT_import_take(bpy.types.Operator, ImportHelper):
+    """Import a Kinect take (or BVH / CSV mocap) as an armature whose bones follow the joints"""
+
+    bl_idname = "footplant.import_take"
+    bl_label = "Import Kinect Take"
+    bl_options = {"REGISTER", "UNDO", "PRESET"}
+
+    filter_glob: StringProperty(default="*.csv;*.txt;*.json;*.bvh", options={"HIDDEN"})
+    denoise: BoolProperty(
+        name="Denoise",
+        description="Also add a denoised action (adaptive bilateral filter) above the raw one; "
+        "the raw action stays untouched",
+        default=True,
+    )
+    units: EnumProperty(
+        name="Units",
+        description="Length unit of the file (Auto detects it from the body's leg length)",
+        items=[
+            ("auto", "Auto", "Detect"),
+            ("m", "Metres", ""),
+            ("cm", "Centimetres", ""),
+            ("mm", "Millimetres", ""),
+            ("in", "Inches", ""),
+            ("cmu", "CMU units", ""),
+        ],
+        default="auto",
+    )
+    up: EnumProperty(
+        name="Up axis",
+        description="Up axis of the file (Auto detects it from the body)",
+        items=[("auto", "Auto", "Detect")] + [(a, a, "") for a in ("+x", "-x", "+y", "-y", "+z", "-z")],
+        default="auto",
+    )
+    fps: FloatProperty(
+        name="Frame rate",
+        description="Frames per second for files without a clock (0: the file's clock, else 30)",
+        default=0.0,
+        min=0.0,
+        soft_max=240.0,
+    )
+
+    def execute(self, context):
+        opts = {"units": self.units, "up": self.up, "fps": self.fps or None}
+        try:
+            obj = importer.import_take(
+                context, self.filepath, denoise=self.denoise, read_options=opts, report=self.report
+            )
+        except _errors() as e:
+            self.report({"ERROR"}, f"footplant: {e}")
+            return {"CANCELLED"}
+        for o in context.selected_objects:
+            o.select_set(False)
+        obj.select_set(True)
+        context.view_layer.objects.active = obj
+        return {"FINISHED"}
+
+
+class FOOTPLANT_OT_detect(bpy.types.Operator):
+    """Detect foot plants on the active armature: keys footplant_left/right (0/1) and their probabilities on
+    every frame, and timeline markers at every plant start and end"""
+
+    bl_idname = "footplant.detect"
+    bl_label = "Detect Foot Plants"
+    bl_options = {"REGISTER", "UNDO"}
+
+    model_path: StringProperty(
+        name="Model",
+        description="Model file (empty: the one chosen in the add-on preferences, else the built-in default)",
+        subtype="FILE_PATH",
+        default="",
+    )
+    method: EnumProperty(name="Method", description="Classifier", items=METHODS, default="MODEL")
+    filter: EnumProperty(
+        name="Filter", description="Denoising before detection", items=FILTERS, default="MODEL"
+    )
+    min_plant: FloatProperty(
+        name="Minimum plant",
+        description="Plants shorter than this are dropped (seconds)",
+        default=0.1,
+        min=0.0,
+        soft_max=1.0,
+        unit="TIME_ABSOLUTE",
+    )
+
+    @classmethod
+    def poll(cls, context):
+        return _armature(context) is not None
+
+    def execute(self, context):
+        obj = _armature(context)
+        prefs = _prefs(context)
+        model = self.model_path or (prefs.model_path if prefs is not None else "")
+        try:
+            with _Progress(context) as progress:
+                detect_mod.detect(
+                    context,
+                    obj,
+                    model_path=model or None,
+                    method=None if self.method == "MODEL" else self.method,
+                    filter=None if self.filter == "MODEL" else self.filter,
+                    min_plant_s=self.min_plant,
+                    report=self.report,
+                    progress=progress,
+                )
+        except _errors() as e:
+            self.report({"ERROR"}, f"footplant: {e}")
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+def _selected_range(context) -> tuple[int, int]:
+    scene = context.scene
+    if scene.use_preview_range:
+        return scene.frame_preview_start, scene.frame_preview_end
+    sel = sorted(m.frame for m in scene.timeline_markers if m.select)
+    if len(sel) >= 2:
+        return sel[0], sel[-1]
+    return scene.frame_current, scene.frame_current
+
+
+class FOOTPLANT_OT_label(bpy.types.Operator):
+    """Mark or clear a plant for a foot over the selected frames (the preview range, else the span of the
+    selected markers, else the current frame), editing the keyed footplant properties"""
+
+    bl_idname = "footplant.label"
+    bl_label = "Label Foot Plant"
+    bl_options = {"REGISTER", "UNDO"}
+
+    foot: EnumProperty(
+        name="Foot",
+        description="Which foot",
+        items=[("left", "Left", ""), ("right", "Right", ""), ("both", "Both", "")],
+        default="left",
+    )
+    planted: BoolProperty(name="Planted", description="Mark as planted (off: clear)", default=True)
+
+    @classmethod
+    def poll(cls, context):
+        return _armature(context) is not None
+
+    def execute(self, context):
+        obj = _armature(context)
+        feet = names.FEET if self.foot == "both" else (self.foot,)
+        start, end = _selected_range(context)
+        try:
+            n = labels_mod.label_range(context, obj, feet, start, end, self.planted)
+        except _errors() as e:
+            self.report({"ERROR"}, f"footplant: {e}")
+            return {"CANCELLED"}
+        what = "marked planted" if self.planted else "cleared"
+        self.report(
+            {"INFO"}, f"footplant: {'/'.join(feet)} {what} on frames {start}-{end} ({n} keys changed)"
+        )
+        return {"FINISHED"}
+
+
+class FOOTPLANT_OT_train(bpy.types.Operator):
+    """Train a model from the selected armatures' footplant_left/right keys and save it to the model file
+    of the add-on preferences, which Detect then uses"""
+
+    bl_idname = "footplant.train"
+    bl_label = "Train Model from Labelled Armatures"
+    bl_options = {"REGISTER"}
+
+    @classmethod
+    def poll(cls, context):
+        return any(o.type == "ARMATURE" for o in context.selected_objects)
+
+    def execute(self, context):
+        prefs = _prefs(context)
+        path = prefs.model_path if prefs is not None else ""
+        if not path:
+            self.report({"ERROR"}, "footplant: choose a model file in the add-on preferences first")
+            return {"CANCELLED"}
+        try:
+            labels_mod.train_from(
+                context, context.selected_objects, bpy.path.abspath(path), report=self.report
+            )
+        except _errors() as e:
+            self.report({"ERROR"}, f"footplant: {e}")
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+CLASSES = (FOOTPLANT_OT_import_take, FOOTPLANT_OT_detect, FOOTPLANT_OT_label, FOOTPLANT_OT_train)

@@ -1,0 +1,114 @@
+"""Finding the leg joints of an armature that footplant did not import (Blender's BVH importer, Mixamo,
+Rigify-style, Kinect-named rigs): role -> candidate bone names, first match wins (case-insensitive).
+
+Each role is a joint, i.e. the *head* of the named bone (the hip is the head of the thigh bone), except the
+toe, which may also be the tail of the foot bone when the rig has no toe bone.
+"""
+
+from __future__ import annotations
+
+# Engine joint names (Kinect v2 layout) the evaluated positions are handed over as, so the engine's own
+# preset resolves the roles.
+ENGINE_NAMES = {
+    "pelvis": "SpineBase",
+    "left_hip": "HipLeft",
+    "left_knee": "KneeLeft",
+    "left_ankle": "AnkleLeft",
+    "left_toe": "FootLeft",
+    "right_hip": "HipRight",
+    "right_knee": "KneeRight",
+    "right_ankle": "AnkleRight",
+    "right_toe": "FootRight",
+}
+
+_SIDES = {
+    "left": ("Left", "L", "l", "left"),
+    "right": ("Right", "R", "r", "right"),
+}
+
+
+def _candidates(role: str) -> list[str]:
+    if role == "pelvis":
+        return ["Hips", "hips", "pelvis", "Pelvis", "mixamorig:Hips", "SpineBase", "root", "Root", "Hip"]
+    side, part = role.split("_", 1)
+    S, s1, s2, s3 = _SIDES[side]
+    table = {
+        "hip": [
+            f"{S}UpLeg",
+            f"{S}Thigh",
+            f"thigh.{s1}",
+            f"thigh_{s1}",
+            f"Thigh_{s1}",
+            f"{s3}_thigh",
+            f"Hip{S}",
+            f"{S}Hip",
+            f"upperleg.{s1}",
+            f"UpperLeg_{s1}",
+            f"mixamorig:{S}UpLeg",
+            f"{S}HipJoint",
+        ],
+        "knee": [
+            f"{S}Leg",
+            f"{S}Shin",
+            f"shin.{s1}",
+            f"shin_{s1}",
+            f"Shin_{s1}",
+            f"{s3}_shin",
+            f"Knee{S}",
+            f"{S}Knee",
+            f"lowerleg.{s1}",
+            f"LowerLeg_{s1}",
+            f"mixamorig:{S}Leg",
+            f"{S}Calf",
+            f"calf_{s2}",
+        ],
+        "ankle": [
+            f"{S}Foot",
+            f"foot.{s1}",
+            f"foot_{s1}",
+            f"Foot_{s1}",
+            f"{s3}_foot",
+            f"Ankle{S}",
+            f"{S}Ankle",
+            f"mixamorig:{S}Foot",
+            f"foot_{s2}",
+        ],
+        "toe": [
+            f"{S}ToeBase",
+            f"{S}Toe",
+            f"toe.{s1}",
+            f"toe_{s1}",
+            f"Toe_{s1}",
+            f"{s3}_toe",
+            f"Foot{S}",
+            f"{S}Toes",
+            f"mixamorig:{S}ToeBase",
+            f"ball_{s2}",
+        ],
+    }
+    return table[part]
+
+
+ROLES = tuple(ENGINE_NAMES)
+
+
+def find_leg_bones(bone_names: list[str]) -> tuple[dict[str, str], list[str]]:
+    """Role -> bone name for every role found; and the roles missing. The toe may be missing when an ankle
+    bone exists (its tail stands in: see `toe_from_tail`)."""
+    lower = {b.lower(): b for b in bone_names}
+    found: dict[str, str] = {}
+    for role in ROLES:
+        for c in _candidates(role):
+            if c in bone_names:
+                found[role] = c
+                break
+            if c.lower() in lower:
+                found[role] = lower[c.lower()]
+                break
+    missing = [r for r in ROLES if r not in found and not (r.endswith("_toe") and r[:-4] + "_ankle" in found)]
+    return found, missing
+
+
+def toe_from_tail(found: dict[str, str]) -> dict[str, bool]:
+    """Per toe role: True when the toe joint is the tail of the ankle bone (no toe bone in the rig)."""
+    return {r: r not in found for r in ("left_toe", "right_toe")}

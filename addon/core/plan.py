@@ -1,0 +1,106 @@
+"""Write plans: what Detect, the labelling operators and the lock operators put into a scene, as plain data.
+
+Parse -> plan -> apply: the engine computes, these functions arrange its arrays into curves, markers and
+properties, and `..blender` applies a plan in bulk. Nothing here imports bpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import names
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One F-curve: `data_path`/`index` on the object, keys at `frames` with `values`."""
+
+    data_path: str
+    frames: np.ndarray
+    values: np.ndarray
+    interpolation: str  # "CONSTANT" or "LINEAR"
+    index: int = 0
+    group: str = "Footplant"
+
+
+@dataclass(frozen=True)
+class Marker:
+    name: str
+    frame: int
+
+
+@dataclass
+class DetectionPlan:
+    curves: list[Curve]
+    markers: list[Marker]
+    props: dict[str, object]
+    summary: dict[str, object] = field(default_factory=dict)
+
+
+def spans(labels: np.ndarray) -> list[tuple[int, int]]:
+    """(start, end) row pairs, inclusive, of each run of True."""
+    b = np.asarray(labels, dtype=bool)
+    if b.size == 0:
+        return []
+    d = np.diff(np.concatenate(([False], b, [False])).astype(np.int8))
+    starts = np.flatnonzero(d == 1)
+    ends = np.flatnonzero(d == -1) - 1
+    return list(zip(starts.tolist(), ends.tolist(), strict=True))
+
+
+def plant_markers(foot: str, labels: np.ndarray, first_frame: int) -> list[Marker]:
+    out = []
+    for i, (s, e) in enumerate(spans(labels), start=1):
+        out.append(Marker(names.marker_name(foot, "start", i), first_frame + s))
+        out.append(Marker(names.marker_name(foot, "end", i), first_frame + e))
+    return out
+
+
+def plan_detection(
+    labels: dict[str, np.ndarray],
+    probs: dict[str, np.ndarray],
+    first_frame: int,
+    settings: dict[str, object],
+) -> DetectionPlan:
+    """Keys on every frame for the four contract properties, markers at every plant edge, and the settings
+    as plain properties. `labels` / `probs` map 'left' / 'right' to per-row arrays."""
+    n = len(labels["left"])
+    frames = (first_frame + np.arange(n)).astype(np.float32)
+    curves, markers = [], []
+    summary: dict[str, object] = {"frames": n}
+    for foot in names.FEET:
+        lab = np.asarray(labels[foot], dtype=bool)
+        if lab.shape != (n,) or np.asarray(probs[foot]).shape != (n,):
+            raise ValueError(f"{foot}: labels and probabilities must both have {n} rows")
+        curves.append(Curve(f'["{names.PROP_PLANT[foot]}"]', frames, lab.astype(np.float32), "CONSTANT"))
+        curves.append(
+            Curve(f'["{names.PROP_PROB[foot]}"]', frames, np.asarray(probs[foot], np.float32), "LINEAR")
+        )
+        markers += plant_markers(foot, lab, first_frame)
+        summary[f"{foot}_plants"] = len(spans(lab))
+        summary[f"{foot}_planted_pct"] = 100.0 * float(lab.mean()) if n else 0.0
+    return DetectionPlan(curves, markers, dict(settings), summary)
+
+
+def relabel(values: np.ndarray, frames: np.ndarray, start: int, end: int, planted: bool) -> np.ndarray:
+    """New 0/1 values for keys at `frames` with the frames in [start, end] set to `planted`."""
+    v = np.asarray(values, dtype=np.float32).copy()
+    f = np.asarray(frames)
+    v[(f >= start - 0.5) & (f <= end + 0.5)] = 1.0 if planted else 0.0
+    return v
+
+
+def labels_at_rows(frames: np.ndarray, values: np.ndarray, first_frame: int, n_rows: int) -> np.ndarray:
+    """Per-take-row labels from the keys of a constant-interpolated 0/1 curve: each row takes the value of
+    the last key at or before its frame (what Blender shows with constant interpolation)."""
+    f = np.asarray(frames, dtype=np.float64)
+    v = np.asarray(values, dtype=np.float64)
+    if f.size == 0:
+        return np.zeros(n_rows, dtype=bool)
+    order = np.argsort(f, kind="stable")
+    f, v = f[order], v[order]
+    rows = first_frame + np.arange(n_rows)
+    idx = np.clip(np.searchsorted(f, rows + 1e-3, side="right") - 1, 0, f.size - 1)
+    return v[idx] >= 0.5

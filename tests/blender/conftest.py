@@ -1,0 +1,29 @@
+"""Blender tests: the same suite under PyPI bpy (4.2, 4.5, 5.0; scripts/test_python.sh) and inside a real
+`blender --background --factory-startup --python-exit-code 1` (tests/blender/run_in_blender.py). Each test
+starts from an empty file with the add-on registered from this checkout."""
+
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+bpy = pytest.importorskip("bpy")
+
+import addon  # noqa: E402
+
+
+@pytest.fixture(scope="session", autouse=True)
+def registered():
+    addon.register()
+    yield
+    addon.unregister()
+
+
+@pytest.fixture(autouse=True)
+def empty_file():
+    bpy.ops.wm.read_homefile(use_empty=True)
+    yield
