@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Every test of the project: formatting, lints, unit + integration + property tests, and a lint of the Python
-# bindings' Rust code. Run from the repository root:  bash scripts/test.sh
+# Every test of the project: formatting, lints, unit + integration + property tests, the Python wheel and its
+# stubs, the Blender add-on under PyPI bpy 4.2 / 4.5 / 5.0 and Debian's blender binary, the batch script and the
+# extension zip (scripts/test_python.sh). Run from the repository root:  bash scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo fmt --check
@@ -8,13 +9,22 @@ cargo clippy --all-targets -- -D warnings
 cargo clippy --features python --lib -- -D warnings
 # Python (benchmark scripts): ruff, when installed (.ci/run installs it).
 if python3 -m ruff --version >/dev/null 2>&1; then
-  python3 -m ruff check benches
+  python3 -m ruff check benches addon blender_scripts tests
+  python3 -m ruff format --check addon blender_scripts tests footplant.pyi
 else
   echo "note: ruff not installed (python3 -m pip install ruff); Python lint skipped"
 fi
 mkdir -p target
 log=target/test-output.txt
-cargo test 2>&1 | tee "$log"
-# One closing line over all test binaries (cargo prints one per binary, the last being the doc-tests').
+rc=0
+cargo test 2>&1 | tee "$log" || rc=1
+: > target/python-results.txt
+if [ "${FOOTPLANT_SKIP_PYTHON:-0}" != 1 ]; then
+  bash scripts/test_python.sh || rc=1
+fi
+# One closing line over all test binaries (cargo prints one per binary, the last being the doc-tests') and
+# every pytest suite.
 awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
-     END { printf "total: %d passed, %d failed\n", p, f }' "$log"
+     /^pytest\[/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^(failed|errors?)/) f += $i } }
+     END { printf "total: %d passed, %d failed\n", p, f }' "$log" target/python-results.txt
+exit $rc

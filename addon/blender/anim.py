@@ -1,8 +1,8 @@
 """Actions, slots, NLA and bulk F-curve writes across Blender versions.
 
 Blender 4.4 made actions *slotted* (layers -> strips -> channelbags per slot); 5.0 removed the legacy
-`Action.fcurves`. Before 4.4 (Debian's 3.4, 4.2 LTS) the action's own `fcurves` is all there is. Keys are written with
-`keyframe_points.add(n)` + `foreach_set`, never one Python call per key (glTF-Blender-IO does the same).
+`Action.fcurves`. Before 4.4 (Debian's 3.4, 4.2 LTS) the action's own `fcurves` is all there is. Keys are
+written with `keyframe_points.add(n)` + `foreach_set`, never one Python call per key (as glTF-Blender-IO).
 """
 
 from __future__ import annotations

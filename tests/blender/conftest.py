@@ -13,6 +13,12 @@ if str(ROOT) not in sys.path:
 
 bpy = pytest.importorskip("bpy")
 
+# The engine: installed, or the wheel built in this checkout (the batch script's own lookup).
+sys.path.insert(0, str(ROOT / "blender_scripts"))
+from footplant_batch import _engine_from_checkout  # noqa: E402
+
+_engine_from_checkout()
+
 import addon  # noqa: E402
 
 

@@ -47,7 +47,9 @@ def test_detect_twice_replaces():
     obj = import_with_blender(SAMPLE)
     bpy.ops.footplant.detect()
     first = sorted((m.name, m.frame) for m in our_markers(bpy.context.scene))
-    n_fc = len(list(obj.animation_data.action.fcurves)) if hasattr(obj.animation_data.action, "fcurves") else 0
+    n_fc = (
+        len(list(obj.animation_data.action.fcurves)) if hasattr(obj.animation_data.action, "fcurves") else 0
+    )
     bpy.ops.footplant.detect()
     again = sorted((m.name, m.frame) for m in our_markers(bpy.context.scene))
     assert first == again
