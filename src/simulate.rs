@@ -1528,6 +1528,7 @@ pub fn kinectify_detailed(
         up: Axis::PosY,
         floor: None,
         metadata,
+        parents: None,
     };
     Ok(Simulated {
         take,

@@ -313,6 +313,7 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
         raw.units_hint = Some(Units::Cmu);
     }
     raw.native_fps = Some(1.0 / frame_time);
+    raw.parents = Some(nodes.iter().map(|n| n.parent).collect());
     // Reserve for what the header announces, capped: a corrupt "Frames:" must not allocate gigabytes up front.
     raw.positions
         .reserve(n_frames.saturating_mul(nj).min(1 << 20));
@@ -395,6 +396,7 @@ mod tests {
     fn fk_and_rotation_orders() {
         let raw = parse(TWO.as_bytes()).unwrap();
         assert_eq!(raw.joint_names, vec!["Hips", "Leg", "Leg_End"]);
+        assert_eq!(raw.parents, Some(vec![None, Some(0), Some(1)]));
         assert_eq!(raw.n_frames(), 2);
         let p = |f: usize, j: usize| raw.positions[f * 3 + j];
         assert_eq!(p(0, 2), [0.0, 8.0, 0.0]);

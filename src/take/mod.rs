@@ -211,6 +211,8 @@ pub struct RawTake {
     pub metadata: BTreeMap<String, String>,
     /// Extra frame rate information (BVH frame time) for TimeSource reporting.
     pub native_fps: Option<f64>,
+    /// Parent joint of each joint where the file has a hierarchy (BVH), `None` for roots.
+    pub parents: Option<Vec<Option<usize>>>,
 }
 
 impl RawTake {
@@ -228,6 +230,7 @@ impl RawTake {
             units_allowed: vec![Units::M, Units::Cm, Units::Mm],
             metadata: BTreeMap::new(),
             native_fps: None,
+            parents: None,
         }
     }
     pub fn n_joints(&self) -> usize {
@@ -274,6 +277,9 @@ pub struct Take {
     /// Floor plane from the file, canonical space.
     pub floor: Option<Plane>,
     pub metadata: BTreeMap<String, String>,
+    /// The file's joint hierarchy (BVH): parent joint index per joint, `None` for roots; `None` for formats
+    /// without one (the rig then uses the sensor's standard tree, see `rig`).
+    pub parents: Option<Vec<Option<usize>>>,
 }
 
 /// Default frame rate for files without a clock (Kinect v1 and v2 both stream at 30 Hz).
@@ -528,6 +534,7 @@ impl RawTake {
             floor,
             metadata,
             native_fps,
+            parents,
             ..
         } = raw_view;
         let r = up.to_y_up();
@@ -624,6 +631,7 @@ impl RawTake {
         });
         // Derive a pelvis from the hips when the skeleton has none (gait lab marker sets).
         let mut joint_names = joint_names;
+        let mut parents = parents;
         if roles.get(Role::Pelvis).is_none() {
             let (lh, rh) = (
                 roles.get(Role::LeftHip).unwrap_or(0),
@@ -650,6 +658,10 @@ impl RawTake {
             tracking = nt;
             joint_names.push("Pelvis(derived)".into());
             roles.set(Role::Pelvis, nj);
+            // The derived joint has no parent in the file.
+            if let Some(p) = parents.as_mut() {
+                p.push(None);
+            }
         }
         Ok(Take {
             path: path.map(Path::to_path_buf),
@@ -666,6 +678,7 @@ impl RawTake {
             up,
             floor,
             metadata,
+            parents,
         })
     }
 }
