@@ -28,6 +28,7 @@ pub mod model;
 pub mod output;
 pub mod pipeline;
 pub mod plot;
+pub mod rig;
 pub mod sampling;
 pub mod segments;
 pub mod simulate;
