@@ -4,7 +4,8 @@
 //! frames) -> [`denoise`] (the paper's adaptive bilateral filter) -> [`ground`] (floor plane) -> [`features`]
 //! (F1-F10 and extended) -> [`svm`] / [`knn`] / [`classify`] (nu-SVM, KNN, threshold baselines) ->
 //! [`smooth`] (HMM decoding) -> [`segments`] (plants per foot). [`train`], [`simulate`] (Kinect-like takes
-//! from clean mocap), [`eval`] and [`experiment`] (the evaluation protocol) build and measure models.
+//! from clean mocap), [`eval`] and [`experiment`] (the evaluation protocol) build and measure models. [`rig`]
+//! turns a take into a Blender armature (rest bones, per-frame rotations) for the add-on.
 
 // Numeric code here indexes several parallel arrays (frames x joints x axes, two feet) with one index;
 // iterator chains over zipped slices would hide which array is which.

@@ -1042,8 +1042,61 @@ pub fn build_rig(take: &Take, positions: &[Vec3], plane: &Plane) -> Result<Rig> 
     let tb =
         |f: usize, j: usize| -> Option<V3> { fr.get(f, j).map(|p| v3(to_blender_point(&m, p))) };
     let tree = joint_tree(take, &fr, pelvis);
+    let mut bones = make_bones(take, &fr, &tree, pelvis, &tb);
+    let nb = bones.len();
+    let mut child_bones = vec![Vec::new(); nb];
+    for (b, bone) in bones.iter().enumerate() {
+        if let Some(p) = bone.parent {
+            child_bones[p].push(b);
+        }
+    }
 
-    // --- Bones: the root, then depth-first so parents come first and few parents' poses are alive at once.
+    let rest = rest_pose(take, &fr, &tb, pelvis, &mut bones, &child_bones);
+    let (rotations, root_location) = solve(&fr, &tb, pelvis, &bones, &rest, &child_bones);
+    Ok(Rig {
+        bones,
+        to_blender: m,
+        n_frames: nf,
+        rotations,
+        root_location,
+    })
+}
+
+/// The child of `h` that continues its incoming bone: the only one, else the one whose direction is most
+/// aligned with it (median cosine): Kinect v2's hand rather than its thumb, CMU's index finger rather than its
+/// thumb. That child's bone is `hand.L`; the others keep their joint's name.
+fn continuation(fr: &Frames, tree: &JointTree, h: usize) -> Option<usize> {
+    let kids = &tree.children[h];
+    if kids.len() == 1 {
+        return Some(kids[0]);
+    }
+    let g = tree.parent[h]?;
+    kids.iter()
+        .filter_map(|&c| {
+            let mut cos = fr.sampled(|f| {
+                let (pg, ph, pc) = (v3(fr.get(f, g)?), v3(fr.get(f, h)?), v3(fr.get(f, c)?));
+                Some(
+                    (ph - pg)
+                        .try_normalize(1e-9)?
+                        .dot(&(pc - ph).try_normalize(1e-9)?),
+                )
+            });
+            geom::median(&mut cos).map(|m| (c, m))
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(c, _)| c)
+}
+
+/// The bones: the root, then depth-first so parents come first and few parents' poses are alive at once while
+/// solving. Heads and tails are set by [`rest_pose`].
+fn make_bones(
+    take: &Take,
+    fr: &Frames,
+    tree: &JointTree,
+    pelvis: usize,
+    tb: &dyn Fn(usize, usize) -> Option<V3>,
+) -> Vec<RigBone> {
+    let nj = take.n_joints();
     let role = |j: usize| take.roles.role_of(j);
     let leg = |j: usize| {
         role(j).is_some_and(|r| {
@@ -1126,7 +1179,7 @@ pub fn build_rig(take: &Take, positions: &[Vec3], plane: &Plane) -> Result<Rig> 
             })
             .or_else(|| {
                 let name = role(h).and_then(segment_beyond)?;
-                (continuation(&fr, &tree, h) == Some(t)).then_some(name)
+                (continuation(fr, tree, h) == Some(t)).then_some(name)
             })
             .unwrap_or_else(|| take.joint_names[t].clone());
         unique_name(&name, taken)
@@ -1154,20 +1207,25 @@ pub fn build_rig(take: &Take, positions: &[Vec3], plane: &Plane) -> Result<Rig> 
         bones.push(blank(name, Some(p), h, t, connected));
         push_children(&mut stack, t, b, true, None);
     }
-    let nb = bones.len();
-    let mut child_bones = vec![Vec::new(); nb];
-    for (b, bone) in bones.iter().enumerate() {
-        if let Some(p) = bone.parent {
-            child_bones[p].push(b);
-        }
-    }
-    let synthetic_root = spine_child.is_none();
+    bones
+}
 
-    // --- Rest pose.
+/// Rest heads and tails (median lengths and directions, see the module docs) written into `bones`, and each
+/// bone's rest data for the solver.
+fn rest_pose(
+    take: &Take,
+    fr: &Frames,
+    tb: &dyn Fn(usize, usize) -> Option<V3>,
+    pelvis: usize,
+    bones: &mut [RigBone],
+    child_bones: &[Vec<usize>],
+) -> Vec<Rest> {
+    let (nj, nf, nb) = (fr.nj, fr.nf, bones.len());
+    let synthetic_root = bones[0].tail_joint == bones[0].head_joint;
     // Heading per frame: yaw that turns the actor's left onto +X.
     let mut heading: Vec<Option<(f64, f64)>> = vec![None; nf];
     for &f in &fr.sample {
-        heading[f] = left_dir(take, &tb, f, V3::z()).map(|l| l.y.atan2(l.x).sin_cos());
+        heading[f] = left_dir(take, tb, f, V3::z()).map(|l| l.y.atan2(l.x).sin_cos());
     }
     let mut rest_pos: Vec<Option<V3>> = vec![None; nj];
     let hz = {
@@ -1182,10 +1240,13 @@ pub fn build_rig(take: &Take, positions: &[Vec3], plane: &Plane) -> Result<Rig> 
         let (len, dir) = if b == 0 && synthetic_root {
             (SYNTHETIC_ROOT_M, V3::z())
         } else {
-            rest_edge(&fr, &tb, &heading, h, t)
+            rest_edge(fr, tb, &heading, h, t)
         };
         let tail = head + dir * len;
-        rest_pos[t] = Some(tail);
+        // A synthetic root's tail is no joint (its tail_joint is the pelvis itself).
+        if !(b == 0 && synthetic_root) {
+            rest_pos[t] = Some(tail);
+        }
         rest_tail[b] = tail;
         let h32 = round32(head);
         let t32 = round32(tail);
@@ -1233,6 +1294,20 @@ pub fn build_rig(take: &Take, positions: &[Vec3], plane: &Plane) -> Result<Rig> 
         });
     }
 
+    rest
+}
+
+/// Root location and every bone's rotation per frame.
+fn solve(
+    fr: &Frames,
+    tb: &dyn Fn(usize, usize) -> Option<V3>,
+    pelvis: usize,
+    bones: &[RigBone],
+    rest: &[Rest],
+    child_bones: &[Vec<usize>],
+) -> (Vec<[f32; 4]>, Vec<[f32; 3]>) {
+    let (nf, nb) = (fr.nf, bones.len());
+    let synthetic_root = bones[0].tail_joint == bones[0].head_joint;
     // --- Root location: the pelvis, interpolated over gaps.
     let mut pel = vec![V3::zeros(); nf];
     let mut pel_ok = vec![false; nf];
@@ -1352,38 +1427,7 @@ pub fn build_rig(take: &Take, positions: &[Vec3], plane: &Plane) -> Result<Rig> 
             }
         }
     }
-    Ok(Rig {
-        bones,
-        to_blender: m,
-        n_frames: nf,
-        rotations,
-        root_location,
-    })
-}
-
-/// The child of `h` that continues its incoming bone: the only one, else the one whose direction is most
-/// aligned with it (median cosine): Kinect v2's hand rather than its thumb, CMU's index finger rather than its
-/// thumb. That child's bone is `hand.L`; the others keep their joint's name.
-fn continuation(fr: &Frames, tree: &JointTree, h: usize) -> Option<usize> {
-    let kids = &tree.children[h];
-    if kids.len() == 1 {
-        return Some(kids[0]);
-    }
-    let g = tree.parent[h]?;
-    kids.iter()
-        .filter_map(|&c| {
-            let mut cos = fr.sampled(|f| {
-                let (pg, ph, pc) = (v3(fr.get(f, g)?), v3(fr.get(f, h)?), v3(fr.get(f, c)?));
-                Some(
-                    (ph - pg)
-                        .try_normalize(1e-9)?
-                        .dot(&(pc - ph).try_normalize(1e-9)?),
-                )
-            });
-            geom::median(&mut cos).map(|m| (c, m))
-        })
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(c, _)| c)
+    (rotations, root_location)
 }
 
 fn round32(v: V3) -> V3 {
@@ -1916,6 +1960,49 @@ mod tests {
         assert_eq!(uniq.len(), rig.bones.len());
         for (k, b) in rig.bones.iter().enumerate() {
             assert!(b.parent.is_none_or(|p| p < k));
+        }
+    }
+
+    #[test]
+    fn lower_body_take_gets_an_upright_synthetic_root() {
+        // Pelvis and legs only (gait-lab style): no joint above the pelvis, so the root points 10 cm up and
+        // turns with the hips.
+        let (names, frames) = walker(61);
+        let keep: Vec<usize> = (0..20).filter(|j| *j == 0 || *j >= 12).collect();
+        let names: Vec<String> = keep.iter().map(|j| names[*j].clone()).collect();
+        let frames: Vec<Vec<Vec3>> = frames
+            .iter()
+            .map(|fr| keep.iter().map(|j| fr[*j]).collect())
+            .collect();
+        let take = take_of(&names, &frames, None);
+        let rig = build_rig(&take, &take.positions, &floor()).unwrap();
+        let root = &rig.bones[0];
+        assert_eq!(
+            (root.name.as_str(), root.head_joint, root.tail_joint),
+            ("pelvis", 0, 0)
+        );
+        assert!(close(
+            geom::sub(root.tail, root.head),
+            [0.0, 0.0, SYNTHETIC_ROOT_M],
+            1e-6
+        ));
+        let nj = take.n_joints();
+        for f in 0..rig.n_frames {
+            let pose = evaluate_pose(&rig, f).unwrap();
+            for (k, bone) in rig.bones.iter().enumerate().skip(1) {
+                let want =
+                    to_blender_point(&rig.to_blender, take.positions[f * nj + bone.tail_joint]);
+                assert!(
+                    close(pose[k].1, want, 1e-5),
+                    "frame {f} {}: {:?} vs {want:?} (head {:?})",
+                    bone.name,
+                    pose[k].1,
+                    pose[k].0
+                );
+            }
+            // The root stays upright (its axis on +Z) and its X axis follows the hips.
+            let (h, t) = pose[0];
+            assert!(close(geom::sub(t, h), [0.0, 0.0, SYNTHETIC_ROOT_M], 1e-6));
         }
     }
 
