@@ -24,8 +24,9 @@
 //! spine (or, with no upper body, 10 cm straight up, `tail_joint == head_joint`) and alone carries location.
 //! Names: by the role of the tail joint (`hip`, `thigh` (tail knee), `shin`, `foot` (tail toe), `heel`,
 //! `shoulder`, `upper_arm`, `forearm`, `spine` (tail chest), `neck`, `head`, with `.L` / `.R`), else by the role
-//! of a merged joint on the edge, else `toe.L` / `hand.L` for the single bone beyond a toe / wrist, else the
-//! tail joint's own name; duplicates get `.001`, `.002` as Blender would.
+//! of a merged joint on the edge, else `toe.L` / `hand.L` for the bone continuing beyond a toe / wrist (the only
+//! child, or the one most aligned with the incoming bone), else the tail joint's own name; duplicates get
+//! `.001`, `.002` as Blender would. Every bone keeps the joints it spans (`head_joint`, `tail_joint`).
 //!
 //! **Blender space.** One rigid transform (det +1) from canonical space: plane normal -> +Z with the plane at
 //! z = 0, the actor's mean left direction (left minus right hip plus left minus right shoulder, horizontal, unit
@@ -38,19 +39,22 @@
 //! frame). Directions: the per-component median, over frames, of each bone's unit direction in the heading frame
 //! (Blender space turned about Z so the hips' left-right line is +X), renormalised: a "median pose" standing at
 //! the origin facing -Y, robust to noise and defined even when no single frame has every joint tracked. The rest
-//! pelvis stands at its median height. Roll is 0 everywhere and the rest matrix of each bone is Blender's
+//! pelvis stands at its median height. Medians use at most 4096 evenly spaced frames. Roll is 0 everywhere and the rest matrix of each bone is Blender's
 //! `vec_roll_to_mat3` (ported below); rest directions within 1 degree of -Y are tilted to 1 degree, so Blender's
 //! single-precision version of that matrix cannot land on the other side of its -Y special case from ours.
 //!
 //! **Pose.** Blender evaluates `pose = parent_pose * (parent_rest^-1 * rest) * T(location) * R(quaternion)`
 //! (`BKE_armature_mat_bone_to_pose`, default inherit flags, local location). Per frame and bone, with the
 //! parent's evaluated pose known, the bone's Y axis is aimed from its *evaluated* head at the tail joint: the tail
-//! then lands on the joint up to the rest-vs-frame length difference and errors do not add up down a chain.
+//! then lies on the line to its joint, off only by the rest-vs-frame length difference, and angle errors do not
+//! build up down a chain (the heads' drift from earlier length differences does: medians of 6-29 mm on the
+//! Kinect takes in `tests/rig.rs`, under 1 micrometre on CMU BVH).
 //! Bones with one child, or none, get the minimal-arc (swing-only) rotation from their parent-carried orientation:
 //! their twist is undetermined. Bones with two or more child bones (pelvis, chest, Kinect v2's and CMU's hands,
 //! Azure's head) get a full rotation from two directions: their own axis and the line between the two child tails
-//! that is most perpendicular to it in the rest pose (hip to hip, shoulder to shoulder, thumb to hand tip), so the
-//! body turns. The root's location puts its head on the pelvis. A frame where a bone's target is missing gets
+//! that is most perpendicular to it in the rest pose (hip to hip, shoulder to shoulder, hand to thumb), so the
+//! body turns; in a frame where one of those two joints is missing the last frame's twist is kept. The root's
+//! location puts its head on the pelvis. A frame where a bone's target is missing gets
 //! the slerp between the bone's neighbouring good frames (carried at the ends, identity if none; the location is
 //! interpolated linearly), which is consistent down the chain because bones are solved parent first, over all
 //! frames. Quaternions are flipped into the previous frame's hemisphere: Blender interpolates F-curve components
@@ -1589,7 +1593,7 @@ pub fn evaluate_pose(rig: &Rig, frame: usize) -> Result<Vec<([f64; 3], [f64; 3])
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::take::joints::{KINECT_V1_JOINTS, KINECT_V2_JOINTS};
+    use crate::take::joints::{AZURE_JOINTS, KINECT_V1_JOINTS, KINECT_V2_JOINTS};
     use crate::take::{Format, RawTake, ReadOptions, Tracking};
 
     fn cols(m: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
@@ -1880,6 +1884,118 @@ mod tests {
         vec_roll(v3(rig.bones[b].tail) - v3(rig.bones[b].head), 0.0)
     }
 
+    /// Six frames of a pose given as (joint, parent, offset in body coordinates) from a root (joint 0) at
+    /// (0.1, 0.95, 2.5), with a little per-frame jitter across the body; joints not in `spec` stay missing.
+    fn static_frames(names: &[String], spec: &[(&str, &str, [f64; 3])]) -> Vec<Vec<Vec3>> {
+        let idx = |n: &str| names.iter().position(|x| x == n).unwrap();
+        (0..6)
+            .map(|f| {
+                let mut p = vec![[f64::NAN; 3]; names.len()];
+                p[0] = [0.1, 0.95, 2.5];
+                for (c, par, off) in spec {
+                    let jit = 0.002 * ((f * 7 + idx(c)) as f64).sin();
+                    let o = body(0.0, off[0] + jit, off[1], off[2]);
+                    p[idx(c)] = geom::add(p[idx(par)], o);
+                }
+                p
+            })
+            .collect()
+    }
+
+    #[test]
+    fn azure_tree_face_points_and_thumbs() {
+        let names: Vec<String> = AZURE_JOINTS.iter().map(|s| s.to_string()).collect();
+        let mut spec: Vec<(&str, &str, [f64; 3])> = vec![
+            ("SPINE_NAVEL", "PELVIS", [0.0, 0.2, 0.0]),
+            ("SPINE_CHEST", "SPINE_NAVEL", [0.0, 0.2, 0.0]),
+            ("NECK", "SPINE_CHEST", [0.0, 0.2, 0.0]),
+            ("HEAD", "NECK", [0.0, 0.1, 0.0]),
+            ("NOSE", "HEAD", [0.0, 0.02, 0.1]),
+        ];
+        let sides: [(f64, [&str; 11]); 2] = [
+            (
+                1.0,
+                [
+                    "EYE_LEFT",
+                    "EAR_LEFT",
+                    "CLAVICLE_LEFT",
+                    "SHOULDER_LEFT",
+                    "ELBOW_LEFT",
+                    "WRIST_LEFT",
+                    "HAND_LEFT",
+                    "HANDTIP_LEFT",
+                    "THUMB_LEFT",
+                    "HIP_LEFT",
+                    "KNEE_LEFT",
+                ],
+            ),
+            (
+                -1.0,
+                [
+                    "EYE_RIGHT",
+                    "EAR_RIGHT",
+                    "CLAVICLE_RIGHT",
+                    "SHOULDER_RIGHT",
+                    "ELBOW_RIGHT",
+                    "WRIST_RIGHT",
+                    "HAND_RIGHT",
+                    "HANDTIP_RIGHT",
+                    "THUMB_RIGHT",
+                    "HIP_RIGHT",
+                    "KNEE_RIGHT",
+                ],
+            ),
+        ];
+        for (sd, n) in &sides {
+            let sd = *sd;
+            spec.extend([
+                (n[0], "HEAD", [0.03 * sd, 0.05, 0.08]),
+                (n[1], "HEAD", [0.07 * sd, 0.02, 0.0]),
+                (n[2], "SPINE_CHEST", [0.05 * sd, 0.1, 0.0]),
+                (n[3], n[2], [0.12 * sd, 0.0, 0.0]),
+                (n[4], n[3], [0.0, -0.28, 0.0]),
+                (n[5], n[4], [0.0, -0.25, 0.02]),
+                (n[6], n[5], [0.0, -0.08, 0.0]),
+                (n[7], n[6], [0.0, -0.08, 0.0]),
+                (n[8], n[5], [-0.03 * sd, -0.05, 0.03]),
+                (n[9], "PELVIS", [0.09 * sd, -0.05, 0.0]),
+                (n[10], n[9], [0.0, -0.42, 0.0]),
+            ]);
+        }
+        spec.extend([
+            ("ANKLE_LEFT", "KNEE_LEFT", [0.0, -0.4, 0.0]),
+            ("FOOT_LEFT", "ANKLE_LEFT", [0.0, -0.05, 0.12]),
+            ("ANKLE_RIGHT", "KNEE_RIGHT", [0.0, -0.4, 0.0]),
+            ("FOOT_RIGHT", "ANKLE_RIGHT", [0.0, -0.05, 0.12]),
+        ]);
+        let take = take_of(&names, &static_frames(&names, &spec), None);
+        assert_eq!(take.skeleton, Skeleton::Azure);
+        let rig = build_rig(&take, &take.positions, &floor()).unwrap();
+        assert_eq!(rig.bones.len(), 31, "one bone per joint but the pelvis");
+        let idx = |n: &str| names.iter().position(|x| x == n).unwrap();
+        let by_tail = |j: &str| rig.bones.iter().find(|b| b.tail_joint == idx(j)).unwrap();
+        let parent_name = |j: &str| rig.bones[by_tail(j).parent.unwrap()].name.clone();
+        for j in ["NOSE", "EYE_LEFT", "EAR_RIGHT"] {
+            assert_eq!(parent_name(j), "head", "{j}");
+        }
+        assert_eq!(parent_name("THUMB_LEFT"), "forearm.L");
+        assert_eq!(by_tail("HAND_LEFT").name, "hand.L");
+        assert_eq!(parent_name("HANDTIP_LEFT"), "hand.L");
+        assert_eq!(by_tail("SHOULDER_LEFT").name, "shoulder.L");
+        assert_eq!(by_tail("ELBOW_RIGHT").name, "upper_arm.R");
+        assert_eq!(parent_name("CLAVICLE_LEFT"), "spine");
+        let nj = take.n_joints();
+        for f in 0..rig.n_frames {
+            let pose = evaluate_pose(&rig, f).unwrap();
+            for (k, bone) in rig.bones.iter().enumerate() {
+                let want =
+                    to_blender_point(&rig.to_blender, take.positions[f * nj + bone.tail_joint]);
+                // Static pose with 2 mm jitter: tails within the jitter of the median lengths.
+                assert!(close(pose[k].1, want, 0.01), "frame {f} {}", bone.name);
+            }
+        }
+    }
+
     #[test]
     fn kinect_v2_tree_extras_and_bones_without_joints() {
         // Kinect v2 joints plus an unknown marker near the left knee, a copy of the pelvis, a never-tracked
@@ -1915,18 +2031,7 @@ mod tests {
             ("PelvisCopy", "SpineBase", [0.0, 0.0, 0.0]),
         ];
         let idx = |n: &str| names.iter().position(|x| x == n).unwrap();
-        let frames: Vec<Vec<Vec3>> = (0..6)
-            .map(|f| {
-                let mut p = vec![[f64::NAN; 3]; names.len()];
-                p[0] = [0.1, 0.95, 2.5];
-                for (c, par, off) in spec {
-                    let jit = 0.002 * ((f * 7 + idx(c)) as f64).sin();
-                    let o = body(0.0, off[0] + jit, off[1], off[2]);
-                    p[idx(c)] = geom::add(p[idx(par)], o);
-                }
-                p
-            })
-            .collect();
+        let frames = static_frames(&names, spec);
         let take = take_of(&names, &frames, None);
         let rig = build_rig(&take, &take.positions, &floor()).unwrap();
         let by_tail = |j: &str| {

@@ -451,7 +451,13 @@ fn hundred_thousand_frames_well_under_a_second_in_release() {
     };
     let t = read(&p);
     let nj = t.n_joints();
-    let target = 100_000;
+    // The timing bound is for release builds (`cargo test --release --test rig`); a debug run only checks
+    // that a long tiled take works, on fewer frames to keep the suite quick.
+    let target = if cfg!(debug_assertions) {
+        10_000
+    } else {
+        100_000
+    };
     let mut pos = Vec::with_capacity(target * nj);
     while pos.len() < target * nj {
         // Skip the masked frame 0.
