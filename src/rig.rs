@@ -123,7 +123,7 @@ pub struct Rig {
 }
 
 impl Rig {
-    /// The rotation of `bone` at `frame`.
+    /// The rotation of `bone` at `frame` (panics when either is out of range, like slice indexing).
     pub fn rotation(&self, frame: usize, bone: usize) -> [f32; 4] {
         self.rotations[frame * self.bones.len() + bone]
     }
@@ -950,6 +950,13 @@ fn validate(take: &Take, positions: &[Vec3], plane: &Plane) -> Result<(usize, us
             positions.len()
         )));
     }
+    if let Some((r, j)) = take.roles.iter().find(|(_, j)| *j >= nj) {
+        return Err(Error::InvalidArgument(format!(
+            "{}: role {} points at joint {j} of {nj}",
+            take.name(),
+            r.name()
+        )));
+    }
     let n = v3(plane.normal);
     let len = n.norm();
     if !(len.is_finite() && len > 1e-6 && plane.d.is_finite()) {
@@ -1036,12 +1043,6 @@ pub fn build_rig(take: &Take, positions: &[Vec3], plane: &Plane) -> Result<Rig> 
             "the take has no pelvis joint to root a rig at",
         )
     })?;
-    if pelvis >= nj {
-        return Err(Error::InvalidArgument(format!(
-            "{}: the pelvis role points at joint {pelvis} of {nj}",
-            take.name()
-        )));
-    }
     let m = transform(take, &fr, n, d)?;
     let tb =
         |f: usize, j: usize| -> Option<V3> { fr.get(f, j).map(|p| v3(to_blender_point(&m, p))) };

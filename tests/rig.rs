@@ -478,3 +478,44 @@ fn hundred_thousand_frames_well_under_a_second_in_release() {
         assert!(secs < 1.0, "{secs} s for 100k frames");
     }
 }
+
+/// Writes `target/rig-check/<take>.json` (the rig, `evaluate_pose` per frame, and each bone's Blender-space
+/// tail joint) for `tests/blender_rig_check.py`, which builds the armature in real Blender (PyPI `bpy`) and
+/// compares Blender's evaluated pose with ours. Run: `cargo test --release --test rig -- --ignored
+/// rig_json_for_blender && python tests/blender_rig_check.py target/rig-check/*.json`. Measured with bpy
+/// 4.5.17: Blender and `evaluate_pose` agree within 8e-7 m on CMU 02_01, Khokhlova and Kinder-Gator.
+#[test]
+#[ignore]
+fn rig_json_for_blender_check() {
+    let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/rig-check");
+    std::fs::create_dir_all(&out).unwrap();
+    for rel in [
+        "mocap/cmu/02_01.bvh",
+        "kinect_v2/khokhlova/JointsInfo_withZeros.txt",
+        "kinect_v1/kinder_gator/Adults/POSE-p565_18-Walk-in-place-as-fast-as-you-can-1469182689664.csv",
+    ] {
+        let Some(p) = data(rel) else { continue };
+        let t = read(&p);
+        let r = rig::build_rig(&t, &t.positions, &plane_of(&t, &t.positions)).unwrap();
+        let nj = t.n_joints();
+        let poses: Vec<_> = (0..r.n_frames)
+            .map(|f| rig::evaluate_pose(&r, f).unwrap())
+            .collect();
+        let targets: Vec<Vec<Option<[f64; 3]>>> = (0..r.n_frames)
+            .map(|f| {
+                r.bones
+                    .iter()
+                    .map(|b| {
+                        let p = t.positions[f * nj + b.tail_joint];
+                        (p[0].is_finite() && b.tail_joint != b.head_joint)
+                            .then(|| rig::to_blender_point(&r.to_blender, p))
+                    })
+                    .collect()
+            })
+            .collect();
+        let j = serde_json::json!({ "take": t.name(), "rig": r, "poses": poses, "targets": targets });
+        let dst = out.join(format!("{}.json", t.name()));
+        std::fs::write(&dst, serde_json::to_string(&j).unwrap()).unwrap();
+        eprintln!("wrote {}", dst.display());
+    }
+}
