@@ -214,6 +214,8 @@ pub struct RawTake {
     pub metadata: BTreeMap<String, String>,
     /// Extra frame rate information (BVH frame time) for TimeSource reporting.
     pub native_fps: Option<f64>,
+    /// Parent joint of each joint where the file has a hierarchy (BVH), `None` for roots.
+    pub parents: Option<Vec<Option<usize>>>,
 }
 
 impl RawTake {
@@ -231,6 +233,7 @@ impl RawTake {
             units_allowed: vec![Units::M, Units::Cm, Units::Mm],
             metadata: BTreeMap::new(),
             native_fps: None,
+            parents: None,
         }
     }
     pub fn n_joints(&self) -> usize {
@@ -277,6 +280,9 @@ pub struct Take {
     /// Floor plane from the file, canonical space.
     pub floor: Option<Plane>,
     pub metadata: BTreeMap<String, String>,
+    /// The file's joint hierarchy (BVH): parent joint index per joint, `None` for roots; `None` for formats
+    /// without one (the rig then uses the sensor's standard tree, see `rig`).
+    pub parents: Option<Vec<Option<usize>>>,
 }
 
 /// Default frame rate for files without a clock (Kinect v1 and v2 both stream at 30 Hz).
@@ -531,6 +537,7 @@ impl RawTake {
             floor,
             metadata,
             native_fps,
+            parents,
             ..
         } = raw_view;
         let r = up.to_y_up();
@@ -627,6 +634,7 @@ impl RawTake {
         });
         // Derive a pelvis from the hips when the skeleton has none (gait lab marker sets).
         let mut joint_names = joint_names;
+        let mut parents = parents;
         if roles.get(Role::Pelvis).is_none() {
             let (lh, rh) = (
                 roles.get(Role::LeftHip).unwrap_or(0),
@@ -653,6 +661,10 @@ impl RawTake {
             tracking = nt;
             joint_names.push("Pelvis(derived)".into());
             roles.set(Role::Pelvis, nj);
+            // The derived joint has no parent in the file.
+            if let Some(p) = parents.as_mut() {
+                p.push(None);
+            }
         }
         Ok(Take {
             path: path.map(Path::to_path_buf),
@@ -669,6 +681,7 @@ impl RawTake {
             up,
             floor,
             metadata,
+            parents,
         })
     }
 }
