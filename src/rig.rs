@@ -1035,6 +1035,17 @@ struct Rest {
 /// (e.g. the filtered and gap-filled positions of [`crate::pipeline::analyse`]); each row of `n_joints` values
 /// becomes one pose. `plane` is the floor in canonical space ([`crate::ground::Ground::plane`]).
 pub fn build_rig(take: &Take, positions: &[Vec3], plane: &Plane) -> Result<Rig> {
+    build_rigs(take, positions, &[], plane).map(|(r, _)| r)
+}
+
+/// [`build_rig`] for `positions`, plus one more pose of the same armature (same bones, rest pose and
+/// transform) for each set in `more` (each as long as `positions`).
+pub fn build_rigs(
+    take: &Take,
+    positions: &[Vec3],
+    more: &[&[Vec3]],
+    plane: &Plane,
+) -> Result<(Rig, Vec<Rig>)> {
     let (nj, nf, n, d) = validate(take, positions, plane)?;
     let fr = Frames::new(positions, nj, nf);
     let pelvis = take.joint(Role::Pelvis).ok_or_else(|| {
@@ -1058,13 +1069,38 @@ pub fn build_rig(take: &Take, positions: &[Vec3], plane: &Plane) -> Result<Rig> 
 
     let rest = rest_pose(take, &fr, &tb, pelvis, &mut bones, &child_bones);
     let (rotations, root_location) = solve(&fr, &tb, pelvis, &bones, &rest, &child_bones);
-    Ok(Rig {
+    let rig = Rig {
         bones,
         to_blender: m,
         n_frames: nf,
         rotations,
         root_location,
-    })
+    };
+    // Further pose sets on the same armature (e.g. the denoised motion beside the raw one): same bones,
+    // rest pose and Blender transform, so both actions drive one armature.
+    let mut others = Vec::with_capacity(more.len());
+    for pos in more {
+        if pos.len() != positions.len() {
+            return Err(Error::InvalidArgument(format!(
+                "a pose set has {} positions where the rest set has {}",
+                pos.len(),
+                positions.len()
+            )));
+        }
+        let fr2 = Frames::new(pos, nj, nf);
+        let tb2 = |f: usize, j: usize| -> Option<V3> {
+            fr2.get(f, j).map(|p| v3(to_blender_point(&m, p)))
+        };
+        let (rotations, root_location) = solve(&fr2, &tb2, pelvis, &rig.bones, &rest, &child_bones);
+        others.push(Rig {
+            bones: rig.bones.clone(),
+            to_blender: m,
+            n_frames: nf,
+            rotations,
+            root_location,
+        });
+    }
+    Ok((rig, others))
 }
 
 /// The child of `h` that continues its incoming bone: the only one, else the one whose direction is most

@@ -61,8 +61,9 @@ def import_take(context, path: str, *, denoise: bool = True, read_options: dict 
     engine = fp()
     opts = {k: v for k, v in (read_options or {}).items() if v not in (None, "", "auto")}
     take = engine.read_take(path, **opts)
-    rig = engine.rig(take)
-    den = engine.rig(take, filter="abf", rest=rig) if denoise else None
+    # One armature, two poses: the raw motion fixes bones and rest pose, the denoised one reuses them.
+    made = engine.rigs(take, ["none", "abf"] if denoise else ["none"])
+    rig, den = made[0], (made[1] if denoise else None)
     noise_mm = 1000.0 * take.noise_level_m
 
     name = Path(path).stem

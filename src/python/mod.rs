@@ -279,6 +279,23 @@ impl Take {
     fn metadata(&self) -> BTreeMap<String, String> {
         self.inner.metadata.clone()
     }
+    /// Sensor noise on the foot joints: the median over toes and ankles of the robust per-joint noise level
+    /// (metres; 1.4826 MAD of second differences). NaN when too few frames to tell.
+    #[getter]
+    fn noise_level_m(&self) -> f64 {
+        let s = crate::sampling::Samples::from_take(&self.inner);
+        let mut v: Vec<f64> = [
+            Role::LeftToe,
+            Role::RightToe,
+            Role::LeftAnkle,
+            Role::RightAnkle,
+        ]
+        .iter()
+        .filter_map(|r| self.inner.joint(*r))
+        .filter_map(|j| crate::denoise::noise_sigma(&s, j))
+        .collect();
+        crate::geom::median(&mut v).unwrap_or(f64::NAN)
+    }
     fn __len__(&self) -> usize {
         self.inner.n_frames()
     }
@@ -512,6 +529,26 @@ fn filter_settings(model: &Model, filter: Option<FilterKind>) -> crate::denoise:
     f
 }
 
+/// Every joint filtered with `kind`, one row per input frame (repeated input frames share their sample's
+/// values); `None` is the raw positions.
+fn frame_positions(t: &take::Take, kind: FilterKind) -> Vec<Vec3> {
+    if kind == FilterKind::None {
+        return t.positions.clone();
+    }
+    let samples = crate::sampling::Samples::from_take(t);
+    let settings = crate::denoise::FilterSettings {
+        kind,
+        ..Default::default()
+    };
+    let filtered = crate::denoise::denoise(&samples, &settings);
+    let nj = samples.n_joints;
+    let mut out = Vec::with_capacity(t.n_frames() * nj);
+    for &i in &samples.frame_to_sample {
+        out.extend_from_slice(&filtered[i * nj..(i + 1) * nj]);
+    }
+    out
+}
+
 /// Denoise every joint with the adaptive bilateral filter; returns positions (frames, joints, 3), canonical
 /// metres, NaN where the input was missing. `filter`: "abf" (default), "abf-paper" or "none".
 #[pyfunction]
@@ -519,18 +556,7 @@ fn filter_settings(model: &Model, filter: Option<FilterKind>) -> crate::denoise:
 fn denoise<'py>(py: Python<'py>, take: &Take, filter: &str) -> PyResult<Bound<'py, PyArray3<f64>>> {
     let kind = filter_arg(Some(filter))?.unwrap_or(FilterKind::Abf);
     let t = take.inner.clone();
-    let out = py.detach(|| {
-        let samples = crate::sampling::Samples::from_take(&t);
-        let settings = crate::denoise::FilterSettings {
-            kind,
-            ..Default::default()
-        };
-        let filtered = crate::denoise::denoise(&samples, &settings);
-        // Back to one row per input frame (repeated input frames share their sample's values).
-        let nj = samples.n_joints;
-        let per_sample: Vec<Vec<Vec3>> = filtered.chunks(nj).map(<[Vec3]>::to_vec).collect();
-        samples.expand(&per_sample).concat()
-    });
+    let out = py.detach(|| frame_positions(&t, kind));
     Ok(vec3_array(
         py,
         &out,
@@ -883,6 +909,182 @@ fn train(
 }
 
 // ---------------------------------------------------------------------------------------------------------
+// Rig: the armature of a take in Blender's convention (z up, floor at z = 0, facing -Y, left on +X).
+
+/// Bones (rest pose, Blender edit-bone values) and per-frame pose (pose-bone quaternions, root location) of
+/// a take, in Blender's armature space. `bones[0]` is the root ("pelvis") and carries the root motion.
+#[pyclass(frozen, module = "footplant")]
+pub struct Rig {
+    inner: Arc<crate::rig::Rig>,
+}
+
+fn rows3<'py>(py: Python<'py>, it: impl Iterator<Item = [f64; 3]>) -> Bound<'py, PyArray2<f64>> {
+    let v: Vec<[f64; 3]> = it.collect();
+    let n = v.len();
+    Array2::from_shape_vec((n, 3), v.into_iter().flatten().collect())
+        .map(|a| a.into_pyarray(py))
+        .unwrap_or_else(|_| PyArray2::zeros(py, (0, 3), false))
+}
+
+/// Evaluated heads and tails, (frames, bones, 3) each.
+type PosePoints<'py> = (Bound<'py, PyArray3<f64>>, Bound<'py, PyArray3<f64>>);
+
+#[pymethods]
+impl Rig {
+    #[getter]
+    fn bone_names(&self) -> Vec<String> {
+        self.inner.bones.iter().map(|b| b.name.clone()).collect()
+    }
+    /// Parent bone index per bone, -1 for the root.
+    #[getter]
+    fn parents(&self) -> Vec<i64> {
+        self.inner
+            .bones
+            .iter()
+            .map(|b| b.parent.map(|p| p as i64).unwrap_or(-1))
+            .collect()
+    }
+    /// Rest heads (bones, 3), metres, armature space.
+    #[getter]
+    fn heads<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows3(py, self.inner.bones.iter().map(|b| b.head))
+    }
+    #[getter]
+    fn tails<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        rows3(py, self.inner.bones.iter().map(|b| b.tail))
+    }
+    #[getter]
+    fn rolls<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let v: Vec<f64> = self.inner.bones.iter().map(|b| b.roll).collect();
+        PyArray1::from_vec(py, v)
+    }
+    #[getter]
+    fn connected(&self) -> Vec<bool> {
+        self.inner.bones.iter().map(|b| b.connected).collect()
+    }
+    /// Take joint index at each bone's head / tail.
+    #[getter]
+    fn head_joints(&self) -> Vec<usize> {
+        self.inner.bones.iter().map(|b| b.head_joint).collect()
+    }
+    #[getter]
+    fn tail_joints(&self) -> Vec<usize> {
+        self.inner.bones.iter().map(|b| b.tail_joint).collect()
+    }
+    #[getter]
+    fn root_bone(&self) -> usize {
+        0
+    }
+    #[getter]
+    fn n_frames(&self) -> usize {
+        self.inner.n_frames
+    }
+    /// Pose-bone rotation_quaternion (w, x, y, z) per frame and bone: (frames, bones, 4) float32.
+    #[getter]
+    fn rotations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray3<f32>>> {
+        let nb = self.inner.bones.len();
+        let flat: Vec<f32> = self
+            .inner
+            .rotations
+            .iter()
+            .flat_map(|q| q.iter().copied())
+            .collect();
+        Array3::from_shape_vec((self.inner.n_frames, nb, 4), flat)
+            .map(|a| a.into_pyarray(py))
+            .map_err(|e| invalid(e.to_string()))
+    }
+    /// The root bone's pose location per frame (frames, 3) float32, in its rest space.
+    #[getter]
+    fn root_locations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let flat: Vec<f32> = self
+            .inner
+            .root_location
+            .iter()
+            .flat_map(|q| q.iter().copied())
+            .collect();
+        Array2::from_shape_vec((self.inner.n_frames, 3), flat)
+            .map(|a| a.into_pyarray(py))
+            .map_err(|e| invalid(e.to_string()))
+    }
+    /// Canonical take space -> Blender armature space, 4x4 row-major.
+    #[getter]
+    fn to_blender<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat: Vec<f64> = self.inner.to_blender.iter().flatten().copied().collect();
+        Array2::from_shape_vec((4, 4), flat)
+            .map(|a| a.into_pyarray(py))
+            .map_err(|e| invalid(e.to_string()))
+    }
+    /// Evaluated (head, tail) of every bone on every frame as Blender's pose evaluation gives them:
+    /// two arrays (frames, bones, 3), armature space.
+    fn pose_points<'py>(&self, py: Python<'py>) -> PyResult<PosePoints<'py>> {
+        let r = self.inner.clone();
+        let (nf, nb) = (r.n_frames, r.bones.len());
+        let (h, t) = py
+            .detach(|| -> crate::Result<(Vec<Vec3>, Vec<Vec3>)> {
+                let mut h = Vec::with_capacity(nf * nb);
+                let mut t = Vec::with_capacity(nf * nb);
+                for f in 0..nf {
+                    for (a, b) in crate::rig::evaluate_pose(&r, f)? {
+                        h.push(a);
+                        t.push(b);
+                    }
+                }
+                Ok((h, t))
+            })
+            .map_err(to_py)?;
+        Ok((vec3_array(py, &h, nf, nb), vec3_array(py, &t, nf, nb)))
+    }
+    /// Map canonical points, shape (frames, joints, 3), into Blender armature space.
+    fn to_blender_points<'py>(
+        &self,
+        py: Python<'py>,
+        points: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray3<f64>>> {
+        let (nf, nj, pts) = positions_in(points)?;
+        let out: Vec<Vec3> = self.inner.to_blender_points(&pts);
+        Ok(vec3_array(py, &out, nf, nj))
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "<footplant.Rig {} bones, {} frames>",
+            self.inner.bones.len(),
+            self.inner.n_frames
+        )
+    }
+}
+
+/// Armatures of a take for Blender: the first filter's positions give the bones and rest pose, and every
+/// filter gives one pose of that same armature (e.g. `["none", "abf"]`: the raw and the denoised motion).
+/// The floor is the engine's ground plane; bones are named from roles (`thigh.L`, `shin.L`, `foot.L`, ...).
+#[pyfunction]
+#[pyo3(signature = (take, filters=vec!["none".to_string()]))]
+fn rigs(py: Python<'_>, take: &Take, filters: Vec<String>) -> PyResult<Vec<Rig>> {
+    if filters.is_empty() {
+        return Err(invalid("rigs needs at least one filter"));
+    }
+    let kinds: Vec<FilterKind> = filters
+        .iter()
+        .map(|f| filter_arg(Some(f)).map(|k| k.unwrap_or(FilterKind::None)))
+        .collect::<PyResult<_>>()?;
+    let t = take.inner.clone();
+    let m = embedded_model()?;
+    let (first, more) = py
+        .detach(
+            || -> crate::Result<(crate::rig::Rig, Vec<crate::rig::Rig>)> {
+                let sets: Vec<Vec<Vec3>> = kinds.iter().map(|k| frame_positions(&t, *k)).collect();
+                let plane = pipeline::analyse(&t, &m.filter)?.ground.plane;
+                let rest: Vec<&[Vec3]> = sets[1..].iter().map(Vec::as_slice).collect();
+                crate::rig::build_rigs(&t, &sets[0], &rest, &plane)
+            },
+        )
+        .map_err(to_py)?;
+    Ok(std::iter::once(first)
+        .chain(more)
+        .map(|r| Rig { inner: Arc::new(r) })
+        .collect())
+}
+
+// ---------------------------------------------------------------------------------------------------------
 
 #[pymodule]
 fn footplant(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -892,6 +1094,8 @@ fn footplant(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<FootplantModel>()?;
     m.add_class::<Ground>()?;
     m.add_class::<Detection>()?;
+    m.add_class::<Rig>()?;
+    m.add_function(wrap_pyfunction!(rigs, m)?)?;
     m.add_function(wrap_pyfunction!(read_take, m)?)?;
     m.add_function(wrap_pyfunction!(take_from_arrays, m)?)?;
     m.add_function(wrap_pyfunction!(denoise, m)?)?;

@@ -1,0 +1,116 @@
+"""File > Import > Kinect Take: the armature follows the take, in Blender's convention, not mirrored."""
+
+import bpy
+import numpy as np
+import pytest
+from helpers import SAMPLE, kinect_take, real
+
+import footplant as fp
+from addon.core import names
+
+
+def import_take(path, **kw):
+    assert bpy.ops.footplant.import_take(filepath=str(path), **kw) == {"FINISHED"}
+    obj = bpy.context.active_object
+    assert obj is not None and obj.type == "ARMATURE"
+    return obj
+
+
+def evaluated_tails(obj, frames):
+    scene = bpy.context.scene
+    out = []
+    nb = len(obj.pose.bones)
+    buf = np.empty(nb * 3, dtype=np.float32)
+    for f in frames:
+        scene.frame_set(int(f))
+        obj.pose.bones.foreach_get("tail", buf)
+        out.append(buf.reshape(nb, 3).copy())
+    return np.array(out)
+
+
+@pytest.mark.parametrize("which", ["kinect_v1", "cmu"])
+def test_import_follows_the_take(which):
+    path = kinect_take() if which == "kinect_v1" else SAMPLE
+    obj = import_take(path, denoise=False)
+    take = fp.read_take(path)
+    (rig,) = fp.rigs(take)
+    scene = bpy.context.scene
+    assert scene.frame_start == 1 and scene.frame_end == take.n_frames
+    assert abs(scene.render.fps / scene.render.fps_base - take.fps) < 1e-3
+    assert [b.name for b in obj.pose.bones] == rig.bone_names
+    # Blender's own evaluation of the imported action puts the bones where the engine's pose says.
+    frames = np.linspace(1, take.n_frames, 12).astype(int)
+    _, tails = rig.pose_points()
+    got = evaluated_tails(obj, frames)
+    err = np.abs(got - tails[frames - 1]).max()
+    assert err < 1e-4, f"Blender's evaluated tails differ from the engine's pose by {err:.2e} m"
+    # ... and that pose follows the take's joints (to the per-frame bone-length difference on Kinect).
+    joints = rig.to_blender_points(take.positions)[frames - 1][:, rig.tail_joints]
+    ok = ~np.isnan(joints).any(axis=2)
+    d = np.linalg.norm(got - joints, axis=2)[ok]
+    assert np.median(d) < (0.001 if which == "cmu" else 0.03), np.median(d)
+    # Provenance properties.
+    assert obj[names.PROP_SOURCE].endswith(path.name) and obj[names.PROP_LAYOUT] == take.format
+    assert obj[names.PROP_UNITS] == take.units and len(obj[names.PROP_FLOOR]) == 4
+    assert obj[names.PROP_NOISE] >= 0
+
+
+def test_not_mirrored_and_on_the_floor():
+    obj = import_take(SAMPLE, denoise=False)
+    bones = obj.data.bones
+    # Rest pose: the actor's left leg on +X, toes toward -Y (facing -Y), feet on the floor z = 0.
+    assert bones["thigh.L"].tail_local.x > 0.05 > -0.05 > bones["thigh.R"].tail_local.x
+    assert bones["foot.L"].tail_local.y < bones["foot.L"].head_local.y
+    frames = np.arange(1, 345, 5)
+    tails = evaluated_tails(obj, frames)
+    names_ = [b.name for b in obj.pose.bones]
+    lt, rt = names_.index("foot.L"), names_.index("foot.R")
+    pel = names_.index("pelvis")
+    heads = []
+    for f in frames:
+        bpy.context.scene.frame_set(int(f))
+        heads.append(np.array(obj.pose.bones["pelvis"].head))
+    heads = np.array(heads)
+    # Over the take, the left foot stays on the +X side of the body in the facing frame (-Y forward).
+    assert np.mean(tails[:, lt, 0] - heads[:, 0]) > np.mean(tails[:, rt, 0] - heads[:, 0])
+    toe_z = np.concatenate([tails[:, lt, 2], tails[:, rt, 2]])
+    assert abs(np.percentile(toe_z, 5)) < 0.03, "the floor is not at z = 0"
+    assert pel == 0
+
+
+def test_denoised_action_is_separate_and_raw_untouched():
+    obj = import_take(kinect_take(), denoise=True)
+    ad = obj.animation_data
+    tracks = {t.name: t for t in ad.nla_tracks}
+    assert set(tracks) == {names.TRACK_RAW, names.TRACK_DENOISED}
+    raw = tracks[names.TRACK_RAW].strips[0].action
+    den = tracks[names.TRACK_DENOISED].strips[0].action
+    assert raw != den and raw.name.endswith(names.RAW_SUFFIX) and tracks[names.TRACK_RAW].mute
+    from addon.blender import anim
+
+    def values(action):
+        slot = action.slots[0] if anim.SLOTTED else None
+        cur = anim.read_curve(anim.fcurves(action, slot), 'pose.bones["shin.L"].rotation_quaternion', 1)
+        return cur[1]
+
+    before = values(raw).copy()
+    bpy.ops.footplant.detect()
+    assert np.array_equal(values(raw), before), "Detect changed the raw action"
+    # The denoised motion is smoother: smaller frame-to-frame change of the shin's rotation.
+    assert np.median(np.abs(np.diff(values(den), 2))) < np.median(np.abs(np.diff(before, 2)))
+
+
+def test_bad_file_reports_and_leaves_the_scene(tmp_path):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("HipLeft X,HipLeft Y,HipLeft Z\n1,2,3\n1,2\n")
+    n_obj, n_act, n_arm = len(bpy.data.objects), len(bpy.data.actions), len(bpy.data.armatures)
+    with pytest.raises(RuntimeError, match="bad.csv"):
+        bpy.ops.footplant.import_take(filepath=str(bad))
+    assert (len(bpy.data.objects), len(bpy.data.actions), len(bpy.data.armatures)) == (n_obj, n_act, n_arm)
+
+
+def test_every_real_layout_imports():
+    for rel in ("kinect_v2/khokhlova/JointsInfo_withZeros.txt",):
+        p = real(rel)
+        obj = import_take(p, denoise=False)
+        assert len(obj.pose.bones) > 10
