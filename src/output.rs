@@ -80,8 +80,8 @@ fn fmt_num(v: f64) -> String {
 }
 
 /// Positions per frame (frame-major) written in the take's own layout. For a CSV input, the input's columns,
-/// names and order with the joint coordinates replaced (in the file's units and axes; other columns and
-/// missing joints copied as they were). For other inputs, `frame,time,<Joint>X,<Joint>Y,<Joint>Z,...` in
+/// names and order with the joint coordinates replaced (in the file's units and axes; other columns, missing
+/// joints and joints whose position equals the take's copied as they were). For other inputs, `frame,time,<Joint>X,<Joint>Y,<Joint>Z,...` in
 /// metres, y up, empty cells for missing joints.
 pub fn positions_csv(take: &Take, original: &[u8], positions: &[Vec3]) -> Result<String> {
     let nj = take.n_joints();
@@ -98,7 +98,11 @@ pub fn positions_csv(take: &Take, original: &[u8], positions: &[Vec3]) -> Result
             let mut row = row.clone();
             for (j, cols) in lay.joint_columns.iter().enumerate() {
                 let p = positions[f * nj + j];
+                // A position equal to the input's keeps the input's own text (so rows a caller did not
+                // change, such as frames far from any plant in `lock`, are byte-identical).
+                let unchanged = p.map(f64::to_bits) == take.positions[f * nj + j].map(f64::to_bits);
                 if geom::is_present(p)
+                    && !unchanged
                     && take.tracking[f * nj + j] != crate::take::Tracking::Missing
                 {
                     let q = take.to_file_space(p);
