@@ -5,7 +5,7 @@
 //! (F1-F10 and extended) -> [`svm`] / [`knn`] / [`classify`] (nu-SVM, KNN, threshold baselines) ->
 //! [`smooth`] (HMM decoding) -> [`segments`] (plants per foot). [`train`], [`simulate`] (Kinect-like takes
 //! from clean mocap), [`eval`] and [`experiment`] (the evaluation protocol) build and measure models.
-//! [`lock`] pins feet to the floor during plants (two-bone IK).
+//! [`lock`] pins feet to the floor during plants (two-bone IK); [`footskate`] and [`lockeval`] measure it.
 
 // Numeric code here indexes several parallel arrays (frames x joints x axes, two feet) with one index;
 // iterator chains over zipped slices would hide which array is which.
@@ -22,10 +22,12 @@ pub mod denoise;
 pub mod eval;
 pub mod experiment;
 pub mod features;
+pub mod footskate;
 pub mod ground;
 pub mod knn;
 pub mod labels;
 pub mod lock;
+pub mod lockeval;
 pub mod model;
 pub mod output;
 pub mod pipeline;
