@@ -42,6 +42,45 @@ enum Cmd {
     Simulate(SimulateArgs),
     /// Calibrate the Kinect noise simulator on the real recordings in a data folder.
     CalibrateNoise(CalibrateArgs),
+    /// Lock the feet to the floor during plants (two-bone leg IK, bone lengths kept); writes the corrected take
+    /// as CSV in the input's own layout.
+    Lock(LockArgs),
+}
+
+#[derive(Args)]
+struct LockArgs {
+    /// Take file (.csv, .txt, .bvh, .json).
+    take: PathBuf,
+    /// Output CSV: the input's own columns for a CSV take, else frame,time,<Joint>X,Y,Z in metres, y up.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Plants per frame: a labels CSV with `left` and `right` columns (0/1), one row per frame (e.g. a
+    /// `detect` output, edited). Without it plants are detected with the model.
+    #[arg(long)]
+    plants: Option<PathBuf>,
+    /// Model for detecting plants (default: the model embedded in the binary). Not used with --plants.
+    #[arg(long, conflicts_with = "plants")]
+    model: Option<PathBuf>,
+    /// Frames of fade-in before and fade-out after each plant (default: 0.13 s at the take's frame rate, i.e.
+    /// 4 at 30 fps, 16 at 120 fps).
+    #[arg(long)]
+    blend_frames: Option<usize>,
+    /// What the blend frames beside a plant move toward: the anchor (the foot settles smoothly into the plant
+    /// and plant edges a detector missed are still held), or the plant's boundary correction (Kovar et al.;
+    /// the foot keeps its own motion beside the plant). docs/locking.md compares them.
+    #[arg(long, value_enum, default_value = "anchor")]
+    blend: BlendArg,
+    /// Pivot the foot about the toe at the end of plants (the heel rises, the toe stays).
+    #[arg(long)]
+    toe_pivot: bool,
+    /// Share of the leg's reach over which the reach is softened near full extension (0 to 0.5).
+    #[arg(long, default_value_t = 0.02)]
+    knee_damping: f64,
+    /// Also write what was done as JSON: settings, per-foot counts, anchors.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    #[command(flatten)]
+    read: ReadArgs,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -155,6 +194,12 @@ struct DetectArgs {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+enum BlendArg {
+    Anchor,
+    Offset,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 enum SmoothingArg {
     Threshold,
     Hmm,
@@ -257,6 +302,10 @@ struct EvalArgs {
     /// Write one PNG per evaluated take into this folder.
     #[arg(long)]
     figures: Option<PathBuf>,
+    /// Run the foot-locking evaluation of docs/locking.md on this data folder (../shared/data): CMU and Bandai
+    /// Kinect-like takes, plants detected, slide and costs measured over the true plants.
+    #[arg(long, conflicts_with = "protocol")]
+    lock: Option<PathBuf>,
     #[command(flatten)]
     read: ReadArgs,
 }
@@ -882,6 +931,21 @@ fn cmd_train(a: TrainArgs) -> Result<()> {
 
 fn cmd_eval(a: EvalArgs) -> Result<()> {
     use footplant::experiment;
+    if let Some(data) = &a.lock {
+        let noise = load_noise(&a.noise)?;
+        let mut log = |m: &str| eprintln!("eval: {m}");
+        let ld = footplant::lockeval::load(data, &noise, a.seeds, &mut log)?;
+        let res = footplant::lockeval::run(&ld, a.seeds, &mut log)?;
+        let args: Vec<String> = std::env::args().skip(1).collect();
+        let md = footplant::lockeval::report(&res, &format!("footplant {}", args.join(" ")));
+        return match &a.report {
+            Some(p) => footplant::output::write_atomic(p, md.as_bytes()),
+            None => {
+                print!("{md}");
+                Ok(())
+            }
+        };
+    }
     if let Some(data) = &a.protocol {
         let noise = load_noise(&a.noise)?;
         let mut log = |m: &str| eprintln!("eval: {m}");
@@ -990,6 +1054,66 @@ fn cmd_simulate(a: SimulateArgs) -> Result<()> {
     footplant::output::write_atomic(&a.output, out.as_bytes())
 }
 
+fn cmd_lock(a: LockArgs) -> Result<()> {
+    use footplant::lock::{self, LockSettings};
+    let ro = read_options(&a.read)?;
+    let bytes = std::fs::read(&a.take).map_err(|e| Error::io(&a.take, e))?;
+    let take = take::read_bytes(&bytes, &a.take, &ro)?;
+    let mut settings = LockSettings::for_fps(1.0 / take.median_dt());
+    if let Some(n) = a.blend_frames {
+        settings.blend_frames = n;
+    }
+    settings.toe_pivot = a.toe_pivot;
+    settings.blend = match a.blend {
+        BlendArg::Anchor => lock::Blend::Anchor,
+        BlendArg::Offset => lock::Blend::Offset,
+    };
+    settings.knee_damping = a.knee_damping;
+    settings.validate()?;
+    let (plants, ground, source) = match &a.plants {
+        Some(p) => {
+            let labels = footplant::labels::read_labels(p, take.n_frames())?;
+            let an = pipeline::analyse(&take, &footplant::denoise::FilterSettings::default())
+                .map_err(|e| e.in_file(&a.take))?;
+            (
+                labels,
+                an.ground.plane,
+                format!("labels file {}", p.display()),
+            )
+        }
+        None => {
+            let model = load_model(&a.model)?;
+            let det = pipeline::detect(&take, &model, &DetectOptions::default())
+                .map_err(|e| e.in_file(&a.take))?;
+            let src = match &a.model {
+                Some(m) => format!("detected with model {}", m.display()),
+                None => "detected with the embedded default model".to_string(),
+            };
+            (det.labels, det.ground.plane, src)
+        }
+    };
+    let res = lock::lock(&take, &ground, [&plants[0], &plants[1]], &settings)
+        .map_err(|e| e.in_file(&a.take))?;
+    let out = footplant::output::positions_csv(&take, &bytes, &res.positions)
+        .map_err(|e| e.in_file(&a.take))?;
+    footplant::output::write_atomic(&a.output, out.as_bytes())?;
+    if let Some(rp) = &a.report {
+        let v = serde_json::json!({
+            "take": a.take.display().to_string(),
+            "frames": take.n_frames(),
+            "plants": source,
+            "floor": ground,
+            "settings": settings,
+            "left": { "report": res.report.feet[0], "anchors": res.feet[0].anchors },
+            "right": { "report": res.report.feet[1], "anchors": res.feet[1].anchors },
+        });
+        let text = serde_json::to_string_pretty(&v)
+            .map_err(|e| Error::InvalidArgument(format!("writing the report: {e}")))?;
+        footplant::output::write_atomic(rp, (text + "\n").as_bytes())?;
+    }
+    Ok(())
+}
+
 fn cmd_calibrate(a: CalibrateArgs) -> Result<()> {
     let (params, report) = footplant::simulate::calibrate_from_data_dir(&a.data)?;
     eprintln!("{}", report.summary());
@@ -1006,6 +1130,7 @@ fn main() -> ExitCode {
         Cmd::Eval(a) => cmd_eval(a),
         Cmd::Simulate(a) => cmd_simulate(a),
         Cmd::CalibrateNoise(a) => cmd_calibrate(a),
+        Cmd::Lock(a) => cmd_lock(a),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
