@@ -85,6 +85,9 @@ pub struct LockSettings {
     pub blend_frames: usize,
     /// What the blend frames move toward.
     pub blend: Blend,
+    /// Lift the heel about the held toe when the ankle goal is out of reach (default on); off: the foot slides
+    /// short of its anchor instead.
+    pub reach_pivot: bool,
     /// Pivot the foot about the toe at the end of plants (heel rises, toe stays).
     pub toe_pivot: bool,
     /// Heel rise (metres, relative to the toe, above the anchored pose) before the pivot starts.
@@ -99,6 +102,7 @@ impl Default for LockSettings {
         LockSettings {
             blend_frames: 4,
             blend: Blend::Anchor,
+            reach_pivot: true,
             toe_pivot: false,
             pivot_rise_m: 0.02,
             knee_damping: 0.02,
@@ -856,7 +860,7 @@ pub fn lock(
                 [0.0; 3]
             };
             let toe_goal = plan.toe_target[f];
-            let (goal, pivoted) = if toe_present {
+            let (goal, pivoted) = if toe_present && settings.reach_pivot {
                 let r = exact_reach(h, k, a, settings.knee_damping);
                 reach_pivot(h, flat_goal, toe_goal, r)
             } else {
