@@ -228,6 +228,9 @@ pub struct Summary {
     pub solved: usize,
     pub reach_pivot: usize,
     pub reach_limited: usize,
+    /// Plants locked, and how many of them had a toe pivot.
+    pub locked_plants: usize,
+    pub toe_pivots: usize,
 }
 
 fn q(v: &[f64], p: f64) -> f64 {

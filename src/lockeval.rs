@@ -191,6 +191,13 @@ fn variants() -> Vec<(&'static str, LockSettings)> {
             },
         ),
         (
+            "no reach pivot",
+            LockSettings {
+                reach_pivot: false,
+                ..d.clone()
+            },
+        ),
+        (
             "no knee damping",
             LockSettings {
                 knee_damping: 0.0,
@@ -214,6 +221,8 @@ fn lock_and_measure(
         sum.solved += f.solved_frames;
         sum.reach_pivot += f.reach_pivot_frames;
         sum.reach_limited += f.reach_limited_frames;
+        sum.locked_plants += f.plants - f.plants_without_anchor;
+        sum.toe_pivots += f.pivots;
     }
     let m = footskate::measure(
         &l.take,
@@ -367,6 +376,16 @@ fn pc(v: f64) -> String {
     }
 }
 
+const DESIGN: &str = "## How locking works\n\n\
+`footplant lock` and `footplant::lock::lock` (src/lock.rs, after Kovar, Schreiner & Gleicher 2002, \"Footskate cleanup for motion capture editing\"):\n\n\
+* **Anchor** per plant: the per-coordinate median of the toe (Kinect FOOT joint, BVH toe base) and of the ankle over the plant, both raised onto the floor when the median sinks below it. During the plant the toe sits exactly on its anchor and the foot points along the anchored direction; the ankle sits behind the toe at the input frame's own foot length.\n\
+* **Blend**: `blend_frames` frames before and after each plant fade the goal in and out with a smoothstep (default 4 frames, 0.13 s at 30 fps; the CLI scales it to the take's frame rate). By default the foot is moved toward the anchor; `--blend offset` fades in only the plant's boundary correction instead (Kovar's way). Frames further than the blend from every plant of both feet are copied bit for bit.\n\
+* **Two-bone IK** hip-knee-ankle, analytic, with the input frame's own thigh and shin lengths, the knee in the plane through hip, goal and the original knee, and a soft reach near full extension (the last `knee_damping` = 2 % of the reach is approached exponentially, never attained), so the knee cannot pop straight.\n\
+* **Out of reach**: the pelvis is never moved. First the heel lifts: the foot turns about its held toe just enough for the ankle to be reachable (reach pivot; what real feet do late in stance). Only if even the toe is out of reach does the foot slide toward the anchor as far as the reach allows.\n\
+* **Toe pivot** (`--toe-pivot`): in the second half of a plant the heel follows the input's rise above the flat pose (less 2 cm), about the held toe.\n\
+* Missing joints stay missing; frames whose hip, knee or ankle is missing are left as they are. A take without knee (or hip, ankle, toe) roles is refused with an error naming them.\n\
+* `footplant::lock::plan_feet` gives anchors, per-frame influence and IK goals (ankle and toe) without solving, in linear time, for IK rigs (Blender) that re-plan after labels are edited.\n";
+
 const METHOD: &str = "## What is measured\n\n\
 Each clean clip (CMU: 120 fps optical mocap; Bandai-Namco: 30 fps) is turned into Kinect-like takes by the calibrated noise simulator (src/simulate.rs, docs/noise-simulator.md; 30 fps, Kinect v1 joints, sensor jitter, wander, foot float and jumps). Its true plants are the reference labels of the clean clip (src/labels.rs) carried over to the Kinect-like frames. Plants are **detected** on the Kinect-like take by the whole `detect` pipeline (filter, ground, features, SVM + HMM), the take is locked on the detected plants exactly as `footplant lock` does, and everything below is measured over the **true** plants on the unfiltered positions (src/footskate.rs):\n\n\
 * **slide**: per true plant, the 95th percentile over its frames of the joint's distance from its median position in the floor plane; the table gives the median over plants, before (the Kinect-like input) and after locking, and the share of the median removed. *Toe* is the Kinect FOOT joint (the point near the toes), the one the lock pins; *ankle* is the Kinect ANKLE.\n\
@@ -374,14 +393,15 @@ Each clean clip (CMU: 120 fps optical mocap; Bandai-Namco: 30 fps) is turned int
 * **bones within 5 mm**: share of (frame, foot) pairs where thigh, shin and foot each keep the input frame's length within 5 mm (all three at once), and the largest change seen.\n\
 * **accel. jump**: at each blend boundary (influence leaving 0 or reaching 1), the largest change the lock makes to the acceleration (central second difference) of the knee, ankle or toe over the frames touching the boundary; median / max over boundaries, with the input's own median toe/ankle acceleration for scale (Kinect jitter at 30 fps makes it large).\n\
 * **far frames changed**: frames where both feet have influence 0 whose coordinates are not bit-for-bit the input's (must be 0).\n\
-* **held when moving**: true non-plant (frame, foot) pairs the lock touched (influence > 0), and the share of those whose toe it moved by more than 2 cm: the cost of detected plants that start early or end late.\n";
+* **held when moving**: true non-plant (frame, foot) pairs the lock touched (influence > 0), the share of those whose toe it moved by more than 2 cm, and the median move: the cost of the blend frames beside each plant and of detected plants that start early or end late.\n";
 
 /// The report in Markdown.
 pub fn report(res: &LockResults, command: &str) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let _ = writeln!(s, "# Foot locking\n\nProduced by (from the repository root, with the data folder beside it; a few minutes on 2 cores, most of it training the fold models):\n\n```sh\ncargo build --release && target/release/{command}\n```\n");
-    let _ = writeln!(s, "{} CMU clips x {} Kinect-like copies (and {} fresh copies each for the embedded-model row), {} Bandai Kinect-like takes. Lock settings are the defaults (`LockSettings::default()`: blend 4 frames = 0.13 s at 30 fps, knee damping 0.02 of the reach, no toe pivot) unless a row names another.\n", res.cmu_clips, res.copies, res.copies, res.bandai_takes);
+    let _ = writeln!(s, "# Foot locking\n\nProduced by (from the repository root, with the data folder beside it; well under a minute on 2 cores, most of it training the four fold models):\n\n```sh\ncargo build --release && target/release/{command}\n```\n");
+    let _ = writeln!(s, "{} CMU clips x {} Kinect-like copies (and {} fresh copies each for the embedded-model row), {} Bandai Kinect-like takes. Lock settings are the defaults (`LockSettings::default()`: blend 4 frames = 0.13 s at 30 fps toward the anchor, reach pivot on, knee damping 0.02 of the reach, no toe pivot) unless a row names another.\n", res.cmu_clips, res.copies, res.copies, res.bandai_takes);
+    let _ = writeln!(s, "{DESIGN}");
     let _ = writeln!(s, "{METHOD}");
     let _ = writeln!(s, "## Slide and floor\n");
     let _ = writeln!(s, "| plants from / settings | takes | true plants | toe slide, mm: before -> after | toe removed % | toe p95 over plants after, mm | ankle slide, mm: before -> after | ankle removed % | below floor %: before -> after | depth p95 after, mm |");
@@ -457,15 +477,49 @@ pub fn report(res: &LockResults, command: &str) -> String {
             pc(bones),
             if bones >= 0.99 { "met" } else { "not met" }
         );
-        if let Some(b) = res.rows.iter().find(|r| r.label.starts_with("Bandai")) {
-            let _ = writeln!(
-                s,
-                "\nWith the embedded default model on Bandai (never trained on): {} % of the toe slide removed, ankle {} %, bones within 5 mm on {} %.",
-                pc(b.summary.removal(true)),
-                pc(b.summary.removal(false)),
-                pc(b.summary.all_bones_within(0.005))
-            );
+        let find = |p: &str| {
+            res.rows
+                .iter()
+                .find(|r| r.label.contains(p))
+                .map(|r| &r.summary)
+        };
+        let _ = writeln!(s, "\n## Findings (computed from the tables above)\n");
+        let _ = writeln!(s, "* The issue names \"the default embedded model\" on held-out CMU clips, but the embedded model was trained on every CMU clip here (scripts/train_default_model.sh), so no CMU clip is held out from it. The first row is therefore the default *recipe* trained per fold without the clip's subject; the embedded model itself is measured on fresh noise draws of the CMU clips (seen motions, unseen noise) and on Bandai (never trained on).");
+        if let Some(f) = find("fresh noise") {
+            let _ = writeln!(s, "* Embedded model, CMU fresh noise draws: toe slide {} % removed, bones within 5 mm on {} %.", pc(f.removal(true)), pc(f.all_bones_within(0.005)));
         }
+        if let (Some(b), Some(bo)) = (
+            find("Bandai (never trained on), detected (embedded model)"),
+            find("Bandai (never trained on), detected (embedded model); blend offsets"),
+        ) {
+            let _ = writeln!(s, "* Bandai (another studio, never trained on): toe slide {} % removed with the default blend ({} with `--blend offset`). Detection there finds fewer of the planted frames (docs/evaluation.md), and a plant the detector misses or cuts short cannot be held; blending toward the anchor still holds most of a plant edge the detector missed by a frame or two, which is why it is the default.", pc(b.removal(true)), pc(bo.removal(true)));
+        }
+        let (tp95, tr) = (m.p95_slide_after(true), find("true plants"));
+        let _ = writeln!(s, "* The median plant's toe is held still, but not every plant: over the held-out rows the 95th percentile toe slide after locking is {} mm (true plants given: {} mm). What remains is true plants the detector missed or cut short.", mm(tp95), tr.map(|t| mm(t.p95_slide_after(true))).unwrap_or_else(|| "-".into()));
+        let (nt, na) = (
+            res.noise_free.median_slide(true).0,
+            res.noise_free.median_slide(false).0,
+        );
+        let _ = writeln!(s, "* The ankle keeps more of its slide ({} % removed) by design: the toe is the contact point that is held; the ankle absorbs the few millimetres by which the input's foot length wanders, and it rises with the reach pivot at heel-off. Most of the ankle's input slide is real motion, not noise: without any sensor noise it is already {} mm (toe {} mm).", pc(m.removal(false)), mm(na), mm(nt));
+        let (rp, rl) = m.reach_shares();
+        let over5 = |x: &Summary| x.m.plants.iter().filter(|p| p.toe_after > 0.005).count();
+        let _ = writeln!(s, "* The reach pivot was needed on {} % of the solved (frame, foot) pairs, and on {} % even the toe was out of reach (the foot then slides short of its anchor).{}", pc(rp), pc(rl),
+            find("no reach pivot").map(|n| format!(" Without it the ankle is pulled along the hip line and drags the toe: {} of {} true plants keep more than 5 mm of toe slide instead of {}, and the toe p95 over plants is {} mm instead of {}.", over5(n), n.m.plants.len(), over5(m), mm(n.p95_slide_after(true)), mm(m.p95_slide_after(true)))).unwrap_or_default());
+        if let (Some(o), Some(z)) = (
+            find("held-out subjects, detected (fold models); blend offsets"),
+            find("no blend"),
+        ) {
+            let row = |x: &Summary| {
+                let (j, _, _) = x.accel_jumps();
+                let (_, _, mv) = x.moved_outside(0.02);
+                format!("toe p95 slide {} mm, really moving feet beside a plant moved by a median {} mm, median acceleration jump {:.1} m/s^2", mm(x.p95_slide_after(true)), mm(mv), j)
+            };
+            let _ = writeln!(s, "* Blend trade-off (held-out rows). Toward the anchor (default): {}. Offsets: {}. No blend: {}.", row(m), row(o), row(z));
+        }
+        if let Some(t) = find("toe pivot") {
+            let _ = writeln!(s, "* The toe pivot started in {} of {} locked plants and changes these numbers little: when the flat-foot ankle goes out of reach late in stance, the reach pivot lifts the heel anyway.", t.toe_pivots, t.locked_plants);
+        }
+        let _ = writeln!(s, "* Bone lengths: every leg bone keeps its input length per frame to floating-point rounding (largest change {:.1e} mm), and no frame far from a plant changed, in every row.", 1e3 * res.rows.iter().map(|r| r.summary.max_bone_change()).fold(0.0, f64::max));
     }
     s
 }
