@@ -101,6 +101,8 @@ pub fn measure(
     let nf = take.n_frames();
     let nj = take.n_joints();
     if after.len() != take.positions.len()
+        || take.positions.len() != nf * nj
+        || take.times.len() != nf
         || truth.iter().any(|t| t.len() != nf)
         || influence.iter().any(|t| t.len() != nf)
     {
