@@ -6,6 +6,7 @@
 //! [`smooth`] (HMM decoding) -> [`segments`] (plants per foot). [`train`], [`simulate`] (Kinect-like takes
 //! from clean mocap), [`eval`] and [`experiment`] (the evaluation protocol) build and measure models. [`rig`]
 //! turns a take into a Blender armature (rest bones, per-frame rotations) for the add-on.
+//! [`lock`] pins feet to the floor during plants (two-bone IK); [`footskate`] and [`lockeval`] measure it.
 
 // Numeric code here indexes several parallel arrays (frames x joints x axes, two feet) with one index;
 // iterator chains over zipped slices would hide which array is which.
@@ -22,9 +23,12 @@ pub mod denoise;
 pub mod eval;
 pub mod experiment;
 pub mod features;
+pub mod footskate;
 pub mod ground;
 pub mod knn;
 pub mod labels;
+pub mod lock;
+pub mod lockeval;
 pub mod model;
 pub mod output;
 pub mod pipeline;
