@@ -26,6 +26,10 @@ __all__ = [
     "detect",
     "features",
     "ground",
+    "ik_pole_angle",
+    "lock",
+    "plan_foot_lock",
+    "pole_targets",
     "read_labels",
     "read_take",
     "reference_labels",
@@ -199,7 +203,44 @@ class Rig:
     def pose_points(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
     def to_blender_points(self, points: _Array) -> npt.NDArray[np.float64]: ...
 
-def rigs(take: Take, filters: list[str] = ["none"]) -> list[Rig]: ...
+def rigs(take: Take, filters: list[str] = ["none"], positions: list[_Array] = []) -> list[Rig]: ...
+def plan_foot_lock(
+    left_ankle: _Array,
+    left_toe: _Array,
+    right_ankle: _Array,
+    right_toe: _Array,
+    left: _Labels,
+    right: _Labels,
+    *,
+    fps: float = 30.0,
+    plane: tuple[float, float, float, float] = (0.0, 0.0, 1.0, 0.0),
+    blend_frames: int | None = None,
+    toe_pivot: bool = False,
+) -> dict[str, Any]: ...
+def pole_targets(
+    hip: _Array,
+    knee: _Array,
+    ankle: _Array,
+    *,
+    fallback: tuple[float, float, float] = (0.0, -1.0, 0.0),
+    distance: float = 0.5,
+) -> npt.NDArray[np.float64]: ...
+def ik_pole_angle(
+    base_head: tuple[float, float, float],
+    base_tail: tuple[float, float, float],
+    base_x_axis: tuple[float, float, float],
+    ik_tail: tuple[float, float, float],
+    pole: tuple[float, float, float],
+) -> float: ...
+def lock(
+    take: Take,
+    left: _Labels,
+    right: _Labels,
+    *,
+    filter: str = "none",
+    blend_frames: int | None = None,
+    toe_pivot: bool = False,
+) -> dict[str, Any]: ...
 def read_take(
     path: _Path,
     *,

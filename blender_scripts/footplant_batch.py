@@ -106,9 +106,8 @@ def process(path: Path, args, addon) -> dict:
     s.pop("take")
     locked = False
     if args.lock:
-        lock = getattr(addon.blender, "lock", None)
-        if lock is None:
-            raise RuntimeError("--lock: foot locking (issue 5) is not in this build yet")
+        from addon.blender import lock
+
         lock.setup(context, obj, report=report)
         locked = True
     csv, png, blend = out / f"{stem}_plants.csv", out / f"{stem}_plants.png", out / f"{stem}.blend"

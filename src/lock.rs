@@ -1363,7 +1363,13 @@ pub fn pole_targets(
 /// angle, about the chain's root bone axis, from that bone's rest X axis to the direction of `pole`
 /// projected perpendicular to the plane through the chain root, the chain tip and the pole. Inputs are rest
 /// positions in armature space: root bone head/tail, its X axis, the IK bone's tail, the pole.
-pub fn ik_pole_angle(base_head: Vec3, base_tail: Vec3, base_x: Vec3, ik_tail: Vec3, pole: Vec3) -> f64 {
+pub fn ik_pole_angle(
+    base_head: Vec3,
+    base_tail: Vec3,
+    base_x: Vec3,
+    ik_tail: Vec3,
+    pole: Vec3,
+) -> f64 {
     let pole_normal = geom::cross(geom::sub(ik_tail, base_head), geom::sub(pole, base_head));
     let axis = geom::sub(base_tail, base_head);
     let projected = geom::cross(pole_normal, axis);

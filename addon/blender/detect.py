@@ -45,12 +45,14 @@ def evaluate_leg_positions(context, obj, frame_start: int, frame_end: int, progr
             cols.append(index[found[r[:-4] + "_ankle"]])
             use_tail.append(from_tail[r])
     cols, use_tail = np.array(cols), np.array(use_tail)
+    # Armature space too: foot locks (Set Up Foot Lock) work there and reuse this evaluation.
     scene = context.scene
     nb = len(bone_names)
     n = frame_end - frame_start + 1
     heads = np.empty((nb, 3), dtype=np.float32)
     tails = np.empty((nb, 3), dtype=np.float32)
     out = np.empty((n, len(roles), 3), dtype=np.float64)
+    local = np.empty((n, len(roles), 3), dtype=np.float32)
     mw = np.array(obj.matrix_world, dtype=np.float64)
     old = scene.frame_current
     try:
@@ -59,20 +61,23 @@ def evaluate_leg_positions(context, obj, frame_start: int, frame_end: int, progr
             obj.pose.bones.foreach_get("head", heads.ravel())
             obj.pose.bones.foreach_get("tail", tails.ravel())
             pts = np.where(use_tail[:, None], tails[cols], heads[cols])
+            local[i] = pts
             out[i] = pts @ mw[:3, :3].T + mw[:3, 3]
             if progress is not None and i % 256 == 0:
                 progress(i / n)
     finally:
         scene.frame_set(old)
-    return out, [bone_presets.ENGINE_NAMES[r] for r in roles]
+    return out, [bone_presets.ENGINE_NAMES[r] for r in roles], local
 
 
-def take_for(context, obj, progress=None):
-    """The engine take for an armature, and the scene frame of its first row."""
+def take_for(context, obj, progress=None, with_legs=False):
+    """The engine take for an armature, and the scene frame of its first row (and, with `with_legs`, the
+    armature-space leg joints evaluated from the scene, None for takes read from their file)."""
     engine = fp()
     src = obj.get(names.PROP_SOURCE)
     if src and os.path.exists(src):
-        return engine.read_take(src, **read_options(obj)), int(obj.get(names.PROP_FIRST_FRAME, 1))
+        t = engine.read_take(src, **read_options(obj)), int(obj.get(names.PROP_FIRST_FRAME, 1))
+        return (*t, None) if with_legs else t
     if src:
         raise DetectError(f"{obj.name}: its source take {src} no longer exists")
     scene = context.scene
@@ -83,12 +88,12 @@ def take_for(context, obj, progress=None):
         start, end = int(round(a)), int(round(b))
     if end - start < 1:
         raise DetectError(f"{obj.name}: frames {start}-{end} are too few to detect plants")
-    pos, joint_names = evaluate_leg_positions(context, obj, start, end, progress)
+    pos, joint_names, local = evaluate_leg_positions(context, obj, start, end, progress)
     fps = scene.render.fps / scene.render.fps_base
     # Blender is z up. Units are left to the engine's leg-length rule: importers do not agree on scale
     # (Blender's BVH importer keeps a CMU file's own units, about 17 per metre).
     take = engine.take_from_arrays(pos, joint_names, fps=fps, up="+z")
-    return take, start
+    return (take, start, local) if with_legs else (take, start)
 
 
 def model_from(path: str | None):
@@ -126,12 +131,15 @@ def apply_markers(scene, markers: list[plan.Marker], feet=names.FEET) -> None:
         scene.timeline_markers.new(m.name, frame=m.frame)
 
 
-def apply_plan(context, obj, p: plan.DetectionPlan) -> None:
+def apply_plan(context, obj, p: plan.DetectionPlan, legs=None, first: int = 1) -> None:
     for foot in names.FEET:
         obj[names.PROP_PLANT[foot]] = 0
         obj[names.PROP_PROB[foot]] = 0.0
     for k, v in p.props.items():
         obj[k] = v
+    if legs is not None:
+        obj["footplant_leg_cache"] = np.asarray(legs, dtype=np.float32).ravel().tolist()
+        obj["footplant_leg_cache_first"] = first
     action, slot = plants_action(obj)
     coll = anim.fcurves(action, slot)
     for c in p.curves:
@@ -144,7 +152,7 @@ def detect(
 ) -> dict:
     t0 = time.perf_counter()
     engine = fp()
-    take, first = take_for(context, obj, progress)
+    take, first, legs = take_for(context, obj, progress, with_legs=True)
     model = model_from(model_path)
     det = engine.detect(take, model, method=method or None, filter=filter or None, min_plant_s=min_plant_s)
     settings = {
@@ -158,7 +166,7 @@ def detect(
     p = plan.plan_detection(
         {"left": det.left, "right": det.right}, {"left": det.left_p, "right": det.right_p}, first, settings
     )
-    apply_plan(context, obj, p)
+    apply_plan(context, obj, p, legs, first)
     s = p.summary
     s["seconds"] = time.perf_counter() - t0
     report(

@@ -15,6 +15,7 @@ from ..engine import EngineMissing, fp
 from . import detect as detect_mod
 from . import importer
 from . import labels as labels_mod
+from . import lock as lock_mod
 
 METHODS = [
     (
@@ -258,4 +259,96 @@ class FOOTPLANT_OT_train(bpy.types.Operator):
         return {"FINISHED"}
 
 
-CLASSES = (FOOTPLANT_OT_import_take, FOOTPLANT_OT_detect, FOOTPLANT_OT_label, FOOTPLANT_OT_train)
+class FOOTPLANT_OT_lock_setup(bpy.types.Operator):
+    """Set up foot locks on the active armature: per foot an IK target that holds the anchor during each
+    plant, an IK constraint (chain 2) on the shin with a pole, and influence keyed from the plants with blend
+    ramps. Running it again replaces what it made"""
+
+    bl_idname = "footplant.lock_setup"
+    bl_label = "Set Up Foot Lock"
+    bl_options = {"REGISTER", "UNDO"}
+
+    blend_frames: bpy.props.IntProperty(
+        name="Blend frames",
+        description="Frames over which the lock fades in before and out after each plant (0: 0.13 s at the "
+        "scene's frame rate)",
+        default=0,
+        min=0,
+        soft_max=30,
+    )
+    toe_pivot: BoolProperty(
+        name="Toe pivot",
+        description="At the end of a plant the heel rises while the toe stays",
+        default=False,
+    )
+
+    @classmethod
+    def poll(cls, context):
+        return _armature(context) is not None
+
+    def execute(self, context):
+        try:
+            lock_mod.setup(
+                context,
+                _armature(context),
+                blend_frames=self.blend_frames or None,
+                toe_pivot=self.toe_pivot,
+                report=self.report,
+            )
+        except _errors() as e:
+            self.report({"ERROR"}, f"footplant: {e}")
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+class FOOTPLANT_OT_lock_update(bpy.types.Operator):
+    """Re-solve the foot-lock anchors and influence from the current footplant_left/right keys (after you
+    edit them or label plants)"""
+
+    bl_idname = "footplant.lock_update"
+    bl_label = "Update Foot Lock"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return _armature(context) is not None
+
+    def execute(self, context):
+        try:
+            lock_mod.update(context, _armature(context), report=self.report)
+        except _errors() as e:
+            self.report({"ERROR"}, f"footplant: {e}")
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+class FOOTPLANT_OT_lock_bake(bpy.types.Operator):
+    """Bake the foot lock into a new action (the engine's solve of the current plants) in an NLA track above
+    the raw and denoised ones, which stay untouched; the lock constraints are muted"""
+
+    bl_idname = "footplant.lock_bake"
+    bl_label = "Bake Foot Lock"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        return _armature(context) is not None
+
+    def execute(self, context):
+        try:
+            lock_mod.bake(context, _armature(context), report=self.report)
+        except _errors() as e:
+            self.report({"ERROR"}, f"footplant: {e}")
+            return {"CANCELLED"}
+        return {"FINISHED"}
+
+
+CLASSES = (
+    FOOTPLANT_OT_import_take,
+    FOOTPLANT_OT_detect,
+    FOOTPLANT_OT_label,
+    FOOTPLANT_OT_train,
+    FOOTPLANT_OT_lock_setup,
+    FOOTPLANT_OT_lock_update,
+    FOOTPLANT_OT_lock_bake,
+)

@@ -45,13 +45,10 @@ class VIEW3D_PT_footplant(bpy.types.Panel):
             op = row.operator("footplant.label", text=f"Clear {names.SIDE[foot]}")
             op.foot, op.planted = foot, False
         col.operator("footplant.train", icon="FILE_TICK")
-        for cls_name, idname in (
-            ("FOOTPLANT_OT_lock_setup", "footplant.lock_setup"),
-            ("FOOTPLANT_OT_lock_update", "footplant.lock_update"),
-            ("FOOTPLANT_OT_lock_bake", "footplant.lock_bake"),
-        ):
-            if hasattr(bpy.types, cls_name):
-                col.operator(idname)
+        col = layout.column(align=True)
+        col.operator("footplant.lock_setup", icon="CONSTRAINT_BONE")
+        col.operator("footplant.lock_update", icon="FILE_REFRESH")
+        col.operator("footplant.lock_bake", icon="ACTION")
         if obj is not None and obj.type == "ARMATURE" and names.PROP_METHOD in obj:
             box = layout.box()
             box.label(text=f"Method {obj[names.PROP_METHOD]}, filter {obj.get(names.PROP_FILTER, '?')}")
@@ -68,6 +65,9 @@ def menu_pose(self, context):
     self.layout.operator("footplant.detect")
     self.layout.operator("footplant.label", text="Mark Foot Plant").planted = True
     self.layout.operator("footplant.label", text="Clear Foot Plant").planted = False
+    self.layout.operator("footplant.lock_setup")
+    self.layout.operator("footplant.lock_update")
+    self.layout.operator("footplant.lock_bake")
 
 
 MENUS = (

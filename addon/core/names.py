@@ -35,6 +35,7 @@ PLANTS_SUFFIX = "_footplant"
 TRACK_RAW = "footplant raw"
 TRACK_DENOISED = "footplant denoised"
 TRACK_MOTION = "footplant motion"
+TRACK_LOCKED = "footplant locked"
 
 MARKER_PREFIX = "footplant "
 

@@ -83,7 +83,7 @@ def test_batch_bad_input_fails_others_done(tmp_path):
     assert not list(out.glob("*.part*"))
 
 
-def test_batch_lock_flag_is_honest(tmp_path):
+def test_batch_lock_sets_up_locks(tmp_path):
     if os.environ.get("FOOTPLANT_IN_BLENDER"):
         pytest.skip("runs the PyPI-bpy interpreter; not from inside a Blender binary")
     out = tmp_path / "out"
@@ -93,11 +93,12 @@ def test_batch_lock_flag_is_honest(tmp_path):
         text=True,
         timeout=900,
     )
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     s = json.loads((out / "summary.json").read_text())
-    if p.returncode == 0:
-        assert s["takes"][0]["locked"]
-    else:
-        assert "issue 5" in p.stderr and not s["takes"][0]["ok"]
+    assert s["takes"][0]["locked"]
+    bpy.ops.wm.open_mainfile(filepath=str(out / f"{SAMPLE.stem}.blend"))
+    obj = next(o for o in bpy.data.objects if o.type == "ARMATURE")
+    assert obj.pose.bones["shin.L"].constraints["footplant IK"].target is not None
 
 
 def test_batch_under_blender_binary(tmp_path):

@@ -10,6 +10,9 @@ from addon.core import names
 
 
 def import_with_blender(path):
+    if bpy.app.version < (3, 5, 0):
+        # Debian's 3.4.1 runs Blender's BVH importer on Python 3.11, where its open(path, 'rU') is an error.
+        pytest.skip("Blender 3.4's BVH importer cannot open files under Python 3.11 (mode 'rU')")
     bpy.ops.import_anim.bvh(filepath=str(path), update_scene_fps=True, update_scene_duration=True)
     obj = bpy.context.active_object
     assert obj is not None and obj.type == "ARMATURE"

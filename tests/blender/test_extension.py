@@ -31,8 +31,12 @@ print("RESULT " + json.dumps({
 
 
 def test_extension_installs_and_runs(tmp_path):
-    if sys.version_info[:2] != (3, 11) or "bpy" not in sys.modules:
-        pytest.skip("needs PyPI bpy")
+    import bpy
+
+    if bpy.app.version < (4, 2, 0):
+        pytest.skip(f"extensions need Blender 4.2+ (this is {bpy.app.version_string})")
+    if os.environ.get("FOOTPLANT_IN_BLENDER"):
+        pytest.skip("installs into a fresh PyPI-bpy process; not from inside a Blender binary")
     version = next(
         line.split('"')[1]
         for line in (ROOT / "Cargo.toml").read_text().splitlines()

@@ -1,0 +1,283 @@
+"""Set Up / Update / Bake Foot Lock. The engine plans anchors, blend ramps, IK targets and poles
+(`footplant.plan_foot_lock`, `pole_targets`, `ik_pole_angle`) and solves the bake (`footplant.lock`); this
+module keys what it returns onto empties and constraints it owns.
+
+Per foot: an IK target empty (holds the anchor during each plant, follows the ankle elsewhere), a toe target
+empty, a pole empty in front of the knee; an IK constraint (chain 2) on the shin with the pole, and a Damped
+Track on the foot toward the toe target; both influences keyed from the plant labels with the blend ramps.
+Everything lives in armature space (empties parented to the armature), Blender's floor z = 0.
+"""
+
+from __future__ import annotations
+
+import os
+
+import bpy
+import numpy as np
+
+from ..core import bones as bone_presets
+from ..core import names
+from ..engine import fp
+from . import anim
+from .detect import DetectError, plants_action, read_options
+from .labels import labels_of
+
+IK_NAME = "footplant IK"
+TOE_NAME = "footplant toe"
+PROP_BLEND = "footplant_lock_blend_frames"
+PROP_TOE_PIVOT = "footplant_lock_toe_pivot"
+PROP_LEGS = "footplant_leg_cache"  # Detect's evaluated leg joints for armatures footplant did not import
+
+
+def _empty_name(obj, kind: str, foot: str) -> str:
+    return f"{obj.name} footplant {kind}.{names.SIDE[foot]}"
+
+
+def _active_filter(obj) -> str:
+    ad = obj.animation_data
+    t = ad.nla_tracks.get(names.TRACK_DENOISED) if ad is not None else None
+    return "abf" if t is not None and not t.mute else "none"
+
+
+def legs(context, obj) -> dict:
+    """Armature-space trajectories (frames, 3) of hip, knee, ankle and toe per foot, with the bone names of
+    thigh, shin and foot, the first scene frame and the row count."""
+    engine = fp()
+    src = obj.get(names.PROP_SOURCE)
+    out: dict = {"first": int(obj.get(names.PROP_FIRST_FRAME, 1))}
+    if src:
+        if not os.path.exists(src):
+            raise DetectError(f"{obj.name}: its source take {src} no longer exists")
+        take = engine.read_take(src, **read_options(obj))
+        filt = _active_filter(obj)
+        rig = engine.rigs(take, ["none", filt] if filt != "none" else ["none"])[-1]
+        heads, tails = rig.pose_points()
+        idx = {n: i for i, n in enumerate(rig.bone_names)}
+        for foot in names.FEET:
+            s = names.SIDE[foot]
+            thigh, shin, ft = f"thigh.{s}", f"shin.{s}", f"foot.{s}"
+            missing = [b for b in (thigh, shin, ft) if b not in idx]
+            if missing:
+                raise DetectError(f"{obj.name}: no {', '.join(missing)} bone to lock")
+            out[foot] = {
+                "hip": heads[:, idx[thigh]],
+                "knee": heads[:, idx[shin]],
+                "ankle": tails[:, idx[shin]],
+                "toe": tails[:, idx[ft]],
+                "bones": (thigh, shin, ft),
+            }
+        out["n"] = take.n_frames
+        out["take"] = take
+        return out
+    cache = obj.get(PROP_LEGS)
+    if cache is None:
+        raise DetectError(f"{obj.name}: run Detect Foot Plants first (it records the leg motion to lock)")
+    pos = np.asarray(cache, dtype=np.float64).reshape(-1, len(bone_presets.ROLES), 3)
+    found, _ = bone_presets.find_leg_bones([b.name for b in obj.pose.bones])
+    col = {r: i for i, r in enumerate(bone_presets.ROLES)}
+    for foot in names.FEET:
+        bones = (found[f"{foot}_hip"], found[f"{foot}_knee"], found[f"{foot}_ankle"])
+        out[foot] = {
+            "hip": pos[:, col[f"{foot}_hip"]],
+            "knee": pos[:, col[f"{foot}_knee"]],
+            "ankle": pos[:, col[f"{foot}_ankle"]],
+            "toe": pos[:, col[f"{foot}_toe"]],
+            "bones": bones,
+        }
+    out["n"] = pos.shape[0]
+    out["first"] = int(obj.get("footplant_leg_cache_first", out["first"]))
+    return out
+
+
+def _plan(context, obj, lg, blend_frames, toe_pivot):
+    labels = labels_of(obj, lg["n"], lg["first"])
+    if labels is None:
+        raise DetectError(f"{obj.name}: no footplant_left/right keys; run Detect Foot Plants first")
+    scene = context.scene
+    return fp().plan_foot_lock(
+        lg["left"]["ankle"],
+        lg["left"]["toe"],
+        lg["right"]["ankle"],
+        lg["right"]["toe"],
+        labels[0],
+        labels[1],
+        fps=scene.render.fps / scene.render.fps_base,
+        blend_frames=blend_frames,
+        toe_pivot=toe_pivot,
+    )
+
+
+def _key_location(empty, frames, xyz) -> None:
+    action = empty.animation_data.action if empty.animation_data else None
+    slot = None
+    if action is None:
+        action, slot = anim.new_action(empty.name, empty)
+        anim.assign(empty, action, slot)
+    else:
+        action, slot = anim.active(empty)
+    bag = anim.fcurves(action, slot)
+    for k in range(3):
+        anim.write_curve(bag, "location", k, frames, xyz[:, k], "LINEAR", "Footplant")
+
+
+def _remove_previous(obj) -> None:
+    for pb in obj.pose.bones:
+        for c in list(pb.constraints):
+            if c.name in (IK_NAME, TOE_NAME):
+                pb.constraints.remove(c)
+    for foot in names.FEET:
+        for kind in ("target", "toe", "pole"):
+            e = bpy.data.objects.get(_empty_name(obj, kind, foot))
+            if e is not None:
+                act = e.animation_data.action if e.animation_data else None
+                bpy.data.objects.remove(e)
+                if act is not None and act.users <= 1:
+                    bpy.data.actions.remove(act)
+    action, slot = anim.active(obj)
+    if action is not None:
+        bag = anim.fcurves(action, slot)
+        for fc in list(bag.fcurves):
+            if IK_NAME in fc.data_path or TOE_NAME in fc.data_path:
+                bag.fcurves.remove(fc)
+
+
+def _key_influence(obj, plan, lg, frames) -> None:
+    action, slot = plants_action(obj)
+    bag = anim.fcurves(action, slot)
+    for foot in names.FEET:
+        _, shin, ft = lg[foot]["bones"]
+        infl = np.asarray(plan[foot]["influence"], dtype=np.float32)
+        for bone, cname in ((shin, IK_NAME), (ft, TOE_NAME)):
+            path = f'pose.bones["{bone}"].constraints["{cname}"].influence'
+            anim.write_curve(bag, path, 0, frames, infl, "LINEAR", "Footplant lock")
+
+
+def setup(context, obj, *, blend_frames=None, toe_pivot=False, report=print) -> dict:
+    engine = fp()
+    lg = legs(context, obj)
+    plan = _plan(context, obj, lg, blend_frames, toe_pivot)
+    frames = (lg["first"] + np.arange(lg["n"])).astype(np.float32)
+    _remove_previous(obj)
+    made = []
+    try:
+        for foot in names.FEET:
+            leg = lg[foot]
+            thigh, shin, ft = leg["bones"]
+            empties = {}
+            for kind, size in (("target", 0.08), ("toe", 0.05), ("pole", 0.06)):
+                e = bpy.data.objects.new(_empty_name(obj, kind, foot), None)
+                made.append(e)
+                e.empty_display_type = "SPHERE" if kind == "pole" else "PLAIN_AXES"
+                e.empty_display_size = size
+                context.collection.objects.link(e)
+                e.parent = obj
+                empties[kind] = e
+            _key_location(empties["target"], frames, np.asarray(plan[foot]["target"]))
+            _key_location(empties["toe"], frames, np.asarray(plan[foot]["toe_target"]))
+            poles = engine.pole_targets(leg["hip"], leg["knee"], leg["ankle"])
+            _key_location(empties["pole"], frames, poles)
+            # The pole angle that reproduces the rest pose's knee plane (engine maths on Blender's rest data).
+            b_th, b_sh = obj.data.bones[thigh], obj.data.bones[shin]
+            rest_pole = engine.pole_targets(
+                np.array([b_th.head_local]), np.array([b_sh.head_local]), np.array([b_sh.tail_local])
+            )[0]
+            angle = engine.ik_pole_angle(
+                tuple(b_th.head_local),
+                tuple(b_th.tail_local),
+                tuple(b_th.x_axis),
+                tuple(b_sh.tail_local),
+                tuple(rest_pole),
+            )
+            ik = obj.pose.bones[shin].constraints.new("IK")
+            ik.name = IK_NAME
+            ik.target = empties["target"]
+            ik.pole_target = empties["pole"]
+            ik.pole_angle = angle
+            ik.chain_count = 2
+            ik.use_tail = True
+            tr = obj.pose.bones[ft].constraints.new("DAMPED_TRACK")
+            tr.name = TOE_NAME
+            tr.target = empties["toe"]
+            tr.track_axis = "TRACK_Y"
+        _key_influence(obj, plan, lg, frames)
+    except Exception:
+        _remove_previous(obj)
+        for e in made:
+            if e.name in bpy.data.objects:
+                bpy.data.objects.remove(e)
+        raise
+    obj[PROP_BLEND] = int(plan["blend_frames"])
+    obj[PROP_TOE_PIVOT] = bool(toe_pivot)
+    n_anchors = sum(len(plan[f]["anchors"]) for f in names.FEET)
+    report(
+        {"INFO"},
+        f"footplant: foot locks set up on {obj.name}: {n_anchors} anchors, "
+        f"blend {plan['blend_frames']} frames",
+    )
+    return plan
+
+
+def update(context, obj, report=print) -> dict:
+    """Re-solve anchors and influence from the current labels (after edits); keeps the poles."""
+    for foot in names.FEET:
+        if bpy.data.objects.get(_empty_name(obj, "target", foot)) is None:
+            raise DetectError(f"{obj.name}: no foot lock to update; run Set Up Foot Lock first")
+    lg = legs(context, obj)
+    plan = _plan(context, obj, lg, obj.get(PROP_BLEND), bool(obj.get(PROP_TOE_PIVOT, False)))
+    frames = (lg["first"] + np.arange(lg["n"])).astype(np.float32)
+    for foot in names.FEET:
+        _key_location(
+            bpy.data.objects[_empty_name(obj, "target", foot)], frames, np.asarray(plan[foot]["target"])
+        )
+        _key_location(
+            bpy.data.objects[_empty_name(obj, "toe", foot)], frames, np.asarray(plan[foot]["toe_target"])
+        )
+    _key_influence(obj, plan, lg, frames)
+    n_anchors = sum(len(plan[f]["anchors"]) for f in names.FEET)
+    report({"INFO"}, f"footplant: foot locks of {obj.name} updated: {n_anchors} anchors")
+    return plan
+
+
+def bake(context, obj, report=print):
+    """The engine's lock of the current labels (the same solve as `footplant lock`) as a new action in an NLA
+    track above the others; the lock constraints are muted (the bake already contains them)."""
+    engine = fp()
+    src = obj.get(names.PROP_SOURCE)
+    if not src:
+        raise DetectError(f"{obj.name}: Bake Foot Lock needs an armature imported by footplant")
+    lg = legs(context, obj)
+    take = lg["take"]
+    labels = labels_of(obj, lg["n"], lg["first"])
+    if labels is None:
+        raise DetectError(f"{obj.name}: no footplant_left/right keys; run Detect Foot Plants first")
+    res = engine.lock(
+        take,
+        labels[0],
+        labels[1],
+        filter=_active_filter(obj),
+        blend_frames=obj.get(PROP_BLEND),
+        toe_pivot=bool(obj.get(PROP_TOE_PIVOT, False)),
+    )
+    rig = engine.rigs(take, ["none"], positions=[res["positions"]])[1]
+    from .importer import _pose_curves
+
+    name = obj.name + "_locked"
+    old = bpy.data.actions.get(name)
+    if old is not None:
+        bpy.data.actions.remove(old)
+    action, slot = anim.new_action(name, obj)
+    _pose_curves(
+        anim.fcurves(action, slot),
+        rig.bone_names,
+        rig.root_bone,
+        np.asarray(rig.rotations),
+        np.asarray(rig.root_locations),
+        lg["first"],
+    )
+    anim.push_to_track(obj, action, slot, names.TRACK_LOCKED, lg["first"])
+    for pb in obj.pose.bones:
+        for c in pb.constraints:
+            if c.name in (IK_NAME, TOE_NAME):
+                c.mute = True
+    report({"INFO"}, f"footplant: baked the foot lock of {obj.name} into {name}")
+    return action

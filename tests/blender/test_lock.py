@@ -1,0 +1,136 @@
+"""Set Up / Update / Bake Foot Lock in Blender."""
+
+import bpy
+import numpy as np
+import pytest
+from helpers import SAMPLE, keyed_values, kinect_take
+
+from addon.blender import anim
+from addon.blender import lock as lock_mod
+from addon.core import names
+
+
+def imported(path=SAMPLE, denoise=False):
+    assert bpy.ops.footplant.import_take(filepath=str(path), denoise=denoise) == {"FINISHED"}
+    obj = bpy.context.active_object
+    assert bpy.ops.footplant.detect() == {"FINISHED"}
+    return obj
+
+
+def influence(obj, bone, cname):
+    cur = anim.read_curve(
+        anim.fcurves(*anim.active(obj)), f'pose.bones["{bone}"].constraints["{cname}"].influence'
+    )
+    assert cur is not None, f"no keyed influence for {bone} {cname}"
+    return cur
+
+
+def target_keys(obj, foot):
+    e = bpy.data.objects[lock_mod._empty_name(obj, "target", foot)]
+    bag = anim.fcurves(*anim.active(e))
+    return np.stack([anim.read_curve(bag, "location", k)[1] for k in range(3)], axis=1)
+
+
+def test_setup_makes_ik_with_target_pole_and_keyed_influence():
+    obj = imported()
+    assert bpy.ops.footplant.lock_setup() == {"FINISHED"}
+    for foot in names.FEET:
+        s = names.SIDE[foot]
+        ik = obj.pose.bones[f"shin.{s}"].constraints[lock_mod.IK_NAME]
+        assert (
+            ik.type == "IK" and ik.chain_count == 2 and ik.target is not None and ik.pole_target is not None
+        )
+        assert ik.target.parent == obj
+        frames, infl = influence(obj, f"shin.{s}", lock_mod.IK_NAME)
+        _, planted = keyed_values(obj, names.PROP_PLANT[foot])
+        assert len(frames) == len(planted)
+        # Fully on during every plant, off far from plants, ramps in between.
+        assert np.all(infl[planted == 1] == 1.0)
+        assert infl.min() == 0.0 and ((infl > 0) & (infl < 1)).any()
+    # Running it again replaces, never duplicates.
+    n_obj = len(bpy.data.objects)
+    assert bpy.ops.footplant.lock_setup() == {"FINISHED"}
+    assert len(bpy.data.objects) == n_obj
+    assert sum(c.name == lock_mod.IK_NAME for c in obj.pose.bones["shin.L"].constraints) == 1
+
+
+def test_ik_holds_the_ankle_on_the_anchor_during_plants():
+    obj = imported()
+    bpy.ops.footplant.lock_setup()
+    frames, infl = influence(obj, "shin.L", lock_mod.IK_NAME)
+    tgt = target_keys(obj, "left")
+    planted = np.flatnonzero(infl == 1.0)
+    assert planted.size > 20
+    scene = bpy.context.scene
+    errs = []
+    for i in planted[:: max(1, planted.size // 15)]:
+        scene.frame_set(int(frames[i]))
+        errs.append(np.linalg.norm(np.array(obj.pose.bones["shin.L"].tail) - tgt[i]))
+    assert np.median(errs) < 0.005, f"ankle misses its anchor by {np.median(errs) * 1000:.1f} mm"
+    # During one plant the anchor does not move: that is the lock.
+    first_plant = planted[: np.argmax(np.diff(planted) > 1) or planted.size]
+    assert np.ptp(tgt[first_plant], axis=0).max() < 0.02
+
+
+def test_update_after_editing_a_plant_moves_the_anchors():
+    obj = imported()
+    bpy.ops.footplant.lock_setup()
+    frames, infl_before = influence(obj, "shin.R", lock_mod.IK_NAME)
+    before = target_keys(obj, "right")
+    _, planted = keyed_values(obj, names.PROP_PLANT["right"])
+    on = np.flatnonzero(planted == 1)
+    assert on.size
+    # Clear the first right plant with the labelling operator, over its frames.
+    end = on[np.argmax(np.diff(on) > 1)] if (np.diff(on) > 1).any() else on[-1]
+    scene = bpy.context.scene
+    scene.use_preview_range = True
+    scene.frame_preview_start, scene.frame_preview_end = int(frames[on[0]]), int(frames[end])
+    assert bpy.ops.footplant.label(foot="right", planted=False) == {"FINISHED"}
+    assert bpy.ops.footplant.lock_update() == {"FINISHED"}
+    _, infl_after = influence(obj, "shin.R", lock_mod.IK_NAME)
+    after = target_keys(obj, "right")
+    cleared = np.arange(on[0], end + 1)
+    assert np.all(infl_before[cleared] == 1.0)
+    # The cleared frames are no longer held (at most the blend ramp of a neighbour reaches in).
+    assert infl_after[cleared].mean() < 0.5
+    assert np.abs(after[cleared] - before[cleared]).max() > 0.005, "the anchors did not change"
+    # Plants that were not edited keep their anchors.
+    other = np.flatnonzero((planted == 1) & (np.arange(len(planted)) > end + 20))
+    if other.size:
+        assert np.abs(after[other] - before[other]).max() < 1e-6
+
+
+def test_bake_makes_a_new_action_and_keeps_raw():
+    obj = imported(kinect_take(), denoise=True)
+    bpy.ops.footplant.lock_setup()
+    tracks = {t.name: t for t in obj.animation_data.nla_tracks}
+    raw = tracks[names.TRACK_RAW].strips[0].action
+    slot = raw.slots[0] if anim.SLOTTED else None
+    before = anim.read_curve(anim.fcurves(raw, slot), 'pose.bones["shin.L"].rotation_quaternion', 0)[1].copy()
+    assert bpy.ops.footplant.lock_bake() == {"FINISHED"}
+    tracks = {t.name: t for t in obj.animation_data.nla_tracks}
+    assert names.TRACK_LOCKED in tracks
+    baked = tracks[names.TRACK_LOCKED].strips[0].action
+    assert baked.name == obj.name + "_locked" and baked != raw
+    after = anim.read_curve(anim.fcurves(raw, slot), 'pose.bones["shin.L"].rotation_quaternion', 0)[1]
+    assert np.array_equal(before, after)
+    assert obj.pose.bones["shin.L"].constraints[lock_mod.IK_NAME].mute
+
+
+def test_setup_without_detection_reports():
+    assert bpy.ops.footplant.import_take(filepath=str(SAMPLE), denoise=False) == {"FINISHED"}
+    n = len(bpy.data.objects)
+    with pytest.raises(RuntimeError, match="Detect Foot Plants first"):
+        bpy.ops.footplant.lock_setup()
+    assert len(bpy.data.objects) == n
+
+
+def test_lock_on_blender_bvh_import():
+    from test_detect_existing import import_with_blender
+
+    obj = import_with_blender(SAMPLE)
+    assert bpy.ops.footplant.detect() == {"FINISHED"}
+    assert bpy.ops.footplant.lock_setup() == {"FINISHED"}
+    ik = obj.pose.bones["LeftLeg"].constraints[lock_mod.IK_NAME]
+    assert ik.target is not None
+    assert bpy.ops.footplant.lock_update() == {"FINISHED"}
