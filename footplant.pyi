@@ -203,7 +203,8 @@ class Rig:
     def pose_points(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
     def to_blender_points(self, points: _Array) -> npt.NDArray[np.float64]: ...
 
-def rigs(take: Take, filters: list[str] = ["none"], positions: list[_Array] = []) -> list[Rig]: ...
+# filters default ["none"], positions default []
+def rigs(take: Take, filters: list[str] = ..., positions: list[_Array] = ...) -> list[Rig]: ...
 def plan_foot_lock(
     left_ankle: _Array,
     left_toe: _Array,
@@ -213,7 +214,7 @@ def plan_foot_lock(
     right: _Labels,
     *,
     fps: float = 30.0,
-    plane: tuple[float, float, float, float] = (0.0, 0.0, 1.0, 0.0),
+    plane: tuple[float, float, float, float] = ...,  # (0, 0, 1, 0): Blender's floor z = 0
     blend_frames: int | None = None,
     toe_pivot: bool = False,
 ) -> dict[str, Any]: ...
@@ -222,7 +223,7 @@ def pole_targets(
     knee: _Array,
     ankle: _Array,
     *,
-    fallback: tuple[float, float, float] = (0.0, -1.0, 0.0),
+    fallback: tuple[float, float, float] = ...,  # (0, -1, 0): forward in Blender
     distance: float = 0.5,
 ) -> npt.NDArray[np.float64]: ...
 def ik_pole_angle(

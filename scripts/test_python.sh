@@ -5,8 +5,9 @@
 # Prints one "pytest: N passed, M failed, K skipped" line per suite into target/python-results.txt.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+ROOT=$(pwd)
 BPY_VERSIONS=${BPY_VERSIONS:-"4.2.0 4.5.17 5.0.1"}
-results=target/python-results.txt
+results=$ROOT/target/python-results.txt
 mkdir -p target/venvs && : > "$results"
 
 venv() {  # venv DIR PACKAGES...: create once, install what is missing
@@ -17,7 +18,7 @@ venv() {  # venv DIR PACKAGES...: create once, install what is missing
 
 run_suite() {  # run_suite NAME PYTHON ARGS...: run pytest, record its counts, never abort the others
   local name=$1 py=$2; shift 2
-  local log="target/pytest-$name.log" rc=0
+  local log="$ROOT/target/pytest-$name.log" rc=0
   "$py" -m pytest -q -p no:cacheprovider "$@" > "$log" 2>&1 || rc=$?
   tail -n 15 "$log"
   local line; line=$(grep -E "^(=+ )?[0-9]+ (passed|failed|skipped|error)" "$log" | tail -1 || true)
