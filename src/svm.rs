@@ -803,6 +803,21 @@ fn nodes(x: &[f64], k: usize, rows: &[usize], sc: &Scaler) -> Vec<Vec<SvmNode>> 
         .collect()
 }
 
+/// nu bounds the share of margin errors from above and of support vectors from below, so nu-SVC is only
+/// feasible for nu <= 2 min(n+, n-) / n. A training set whose minority class is rarer than that (a fold made
+/// of walk-in-place takes, planted 98 % of the time; labels a user drew in Blender) would fail outright; it
+/// trains with the largest feasible nu instead (95 % of the bound, for libsvm's own check), and balanced
+/// sets are unaffected.
+fn feasible_nu(nu: f64, y: &[bool], rows: &[usize]) -> f64 {
+    let pos = rows.iter().filter(|&&i| y[i]).count();
+    let minority = pos.min(rows.len() - pos);
+    if rows.is_empty() || minority == 0 {
+        return nu;
+    }
+    let bound = 2.0 * minority as f64 / rows.len() as f64;
+    nu.min(0.95 * bound)
+}
+
 fn nu_param(nu: f64, gamma: f64, opts: &SvmTrainOptions) -> SvmParameter {
     SvmParameter {
         svm_type: SvmType::NuSvc,
@@ -962,7 +977,14 @@ pub fn train(
                     (0..used.len()).partition(|&p| fold_of[p] != f);
                 let tr_rows: Vec<usize> = tr.iter().map(|&p| used[p]).collect();
                 let te_rows: Vec<usize> = te.iter().map(|&p| used[p]).collect();
-                let model = match fit_rows(x, k, y, &tr_rows, &nu_param(nu, gamma, opts), &names) {
+                let model = match fit_rows(
+                    x,
+                    k,
+                    y,
+                    &tr_rows,
+                    &nu_param(feasible_nu(nu, y, &tr_rows), gamma, opts),
+                    &names,
+                ) {
                     Ok(m) => m,
                     Err(e) => {
                         note = Some(format!("fold {f}: {e}"));
@@ -1037,7 +1059,7 @@ pub fn train(
         labels: labels_pm,
         instances: nodes(x, k, &used, &sc),
     };
-    let param = nu_param(best_nu, best_gamma, opts);
+    let param = nu_param(feasible_nu(best_nu, y, &used), best_gamma, opts);
     check_parameter(&prob, &param).map_err(|e| invalid(format!("nu-SVC: {e}")))?;
     let lm = svm_train(&prob, &param);
     let model = SvmModel::from_libsvm(&lm, sc, names, platt)?;
@@ -1580,9 +1602,10 @@ mod tests {
         .unwrap();
         assert_eq!(rep.folds, 3);
         assert!(m.n_support() > 0);
-        // A nu too large for the minority class in some fold: that cell is reported, the others still work.
+        // A nu too large for the minority class (10 % here, so nu <= 0.2): trained with the largest
+        // feasible nu instead of failing, so every cell has an accuracy.
         let few: Vec<bool> = (0..n).map(|i| i % 10 == 0).collect();
-        let (_, rep) = train(
+        let (m_few, rep) = train(
             &x,
             n,
             10,
@@ -1595,14 +1618,12 @@ mod tests {
         )
         .unwrap();
         assert!(
-            rep.cells[1].accuracy.is_none()
-                && rep.cells[1]
-                    .note
-                    .as_deref()
-                    .unwrap_or("")
-                    .contains("infeasible")
+            rep.cells.iter().all(|c| c.accuracy.is_some()),
+            "{:?}",
+            rep.cells
         );
-        assert_eq!(rep.best_nu, 0.1);
+        assert!(m_few.n_support() > 0);
+        assert!((feasible_nu(0.9, &few, &(0..n).collect::<Vec<_>>()) - 0.19).abs() < 1e-9);
         // One constant column among informative ones is fine (it standardises to 0).
         let mut xc = x.clone();
         for i in 0..n {

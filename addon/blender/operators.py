@@ -239,13 +239,20 @@ class FOOTPLANT_OT_train(bpy.types.Operator):
     bl_label = "Train Model from Labelled Armatures"
     bl_options = {"REGISTER"}
 
+    filepath: StringProperty(
+        name="Model file",
+        description="Where to save the model (empty: the model file of the add-on preferences)",
+        subtype="FILE_PATH",
+        default="",
+    )
+
     @classmethod
     def poll(cls, context):
         return any(o.type == "ARMATURE" for o in context.selected_objects)
 
     def execute(self, context):
         prefs = _prefs(context)
-        path = prefs.model_path if prefs is not None else ""
+        path = self.filepath or (prefs.model_path if prefs is not None else "")
         if not path:
             self.report({"ERROR"}, "footplant: choose a model file in the add-on preferences first")
             return {"CANCELLED"}
@@ -256,6 +263,9 @@ class FOOTPLANT_OT_train(bpy.types.Operator):
         except _errors() as e:
             self.report({"ERROR"}, f"footplant: {e}")
             return {"CANCELLED"}
+        if prefs is not None:
+            # Detect uses the new model from now on.
+            prefs.model_path = path
         return {"FINISHED"}
 
 

@@ -1,0 +1,53 @@
+"""Labelling operators and retraining from labelled armatures."""
+
+import bpy
+import numpy as np
+from helpers import SAMPLE, keyed_values, kinect_take, our_markers
+
+import footplant as fp
+from addon.core import names
+
+
+def imported(path):
+    assert bpy.ops.footplant.import_take(filepath=str(path), denoise=False) == {"FINISHED"}
+    obj = bpy.context.active_object
+    assert bpy.ops.footplant.detect() == {"FINISHED"}
+    return obj
+
+
+def test_mark_and_clear_edit_keys_and_markers():
+    obj = imported(SAMPLE)
+    scene = bpy.context.scene
+    scene.use_preview_range = True
+    scene.frame_preview_start, scene.frame_preview_end = 100, 130
+    assert bpy.ops.footplant.label(foot="left", planted=True) == {"FINISHED"}
+    frames, v = keyed_values(obj, names.PROP_PLANT["left"])
+    sel = (frames >= 100) & (frames <= 130)
+    assert np.all(v[sel] == 1.0)
+    assert bpy.ops.footplant.label(foot="both", planted=False) == {"FINISHED"}
+    for foot in names.FEET:
+        frames, v = keyed_values(obj, names.PROP_PLANT[foot])
+        assert np.all(v[(frames >= 100) & (frames <= 130)] == 0.0)
+    # Markers follow the edited labels: no plant edge inside a cleared range.
+    for m in our_markers(scene):
+        assert not (100 < m.frame < 130), m.name
+
+
+def test_train_from_labelled_armatures_then_detect_uses_it(tmp_path):
+    a = imported(SAMPLE)
+    b = imported(kinect_take())
+    for o in bpy.context.selected_objects:
+        o.select_set(False)
+    a.select_set(True)
+    b.select_set(True)
+    out = tmp_path / "mine.json"
+    assert bpy.ops.footplant.train(filepath=str(out)) == {"FINISHED"}
+    m = fp.FootplantModel.load(out)
+    assert "svm" in m.methods and len(m.provenance["data"]) == 2
+    bpy.context.view_layer.objects.active = b
+    assert bpy.ops.footplant.detect(model_path=str(out)) == {"FINISHED"}
+    assert b[names.PROP_MODEL] == str(out)
+    # Trained on its own labels, the model gives them back on most frames.
+    frames, v = keyed_values(b, names.PROP_PLANT["left"])
+    det = fp.detect(fp.read_take(kinect_take()))
+    assert np.mean(v.astype(bool) == det.left) > 0.85
