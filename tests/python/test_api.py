@@ -250,3 +250,49 @@ def test_two_detections_in_threads_match_sequential():
     for th in ths:
         th.join()
     assert out == seq
+
+
+def test_lock_keeps_bones_and_holds_plants():
+    t = fp.read_take(SAMPLE)
+    d = fp.detect(t)
+    res = fp.lock(t, d.left, d.right)
+    p = res["positions"]
+    assert p.shape == t.positions.shape
+    j = {n: t.joint_names.index(n) for n in ("LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase")}
+    ok = ~np.isnan(t.positions[:, j["LeftFoot"], 0])
+    for a, b in (("LeftUpLeg", "LeftLeg"), ("LeftLeg", "LeftFoot")):
+        before = np.linalg.norm(t.positions[ok, j[a]] - t.positions[ok, j[b]], axis=1)
+        after = np.linalg.norm(p[ok, j[a]] - p[ok, j[b]], axis=1)
+        assert np.abs(after - before).max() < 1e-6
+    # During a detected plant the toe barely moves after locking.
+    seg = res["left"]["anchors"][0]
+    rows = np.arange(seg["start_frame"], seg["end_frame"] + 1)
+    toe = p[rows, j["LeftToeBase"]]
+    assert np.ptp(toe[:, [0, 2]], axis=0).max() < 0.005
+    assert res["left"]["influence"].shape == (t.n_frames,)
+    assert "feet" in res["report"]
+
+
+def test_rigs_and_plan_foot_lock():
+    t = fp.read_take(SAMPLE)
+    raw, den = fp.rigs(t, ["none", "abf"])
+    assert raw.bone_names == den.bone_names and np.array_equal(raw.heads, den.heads)
+    assert raw.rotations.shape == (t.n_frames, len(raw.bone_names), 4)
+    heads, tails = raw.pose_points()
+    b = raw.bone_names.index("shin.L")
+    f = raw.bone_names.index("foot.L")
+    d = fp.detect(t)
+    plan = fp.plan_foot_lock(
+        tails[:, b],
+        tails[:, f],
+        tails[:, raw.bone_names.index("shin.R")],
+        tails[:, raw.bone_names.index("foot.R")],
+        d.left,
+        d.right,
+        fps=t.fps,
+    )
+    infl = plan["left"]["influence"]
+    assert np.all(infl[d.left] == 1.0) and infl.min() == 0.0
+    assert plan["left"]["target"].shape == (t.n_frames, 3)
+    with pytest.raises(fp.LabelsError):
+        fp.plan_foot_lock(tails[:, b], tails[:, f], tails[:, b], tails[:, f], d.left[:-1], d.right)
