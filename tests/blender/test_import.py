@@ -109,8 +109,25 @@ def test_bad_file_reports_and_leaves_the_scene(tmp_path):
     assert (len(bpy.data.objects), len(bpy.data.actions), len(bpy.data.armatures)) == (n_obj, n_act, n_arm)
 
 
-def test_every_real_layout_imports():
-    for rel in ("kinect_v2/khokhlova/JointsInfo_withZeros.txt",):
-        p = real(rel)
-        obj = import_take(p, denoise=False)
-        assert len(obj.pose.bones) > 10
+@pytest.mark.parametrize(
+    "rel",
+    [
+        "kinect_v2/khokhlova/JointsInfo_withZeros.txt",
+        "kinect_v1/utkinect/joints_s01_e01.txt",
+        "kinect_v2/ucalgary/sub12/Run1/subject12_Seq_1_Gen_F_GeometricPositions_N.csv",
+        "mocap/bandai/dataset-1_walk-left_tired_001.bvh",
+    ],
+)
+def test_every_real_layout_imports_and_detects(rel):
+    p = real(rel)
+    obj = import_take(p, denoise=True)
+    take = fp.read_take(p)
+    assert len(obj.pose.bones) >= 10 and bpy.context.scene.frame_end == take.n_frames
+    assert bpy.ops.footplant.detect() == {"FINISHED"}
+    # The keys are the engine's detection, row for row (what footplant detect writes).
+    from helpers import keyed_values
+
+    det = fp.detect(take)
+    for foot in names.FEET:
+        _, v = keyed_values(obj, names.PROP_PLANT[foot])
+        assert np.array_equal(v.astype(bool), getattr(det, foot))
