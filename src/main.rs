@@ -510,6 +510,7 @@ fn cmd_detect(a: DetectArgs) -> Result<()> {
             SmoothingArg::Threshold => footplant::smooth::SmoothingKind::Threshold,
             SmoothingArg::Hmm => footplant::smooth::SmoothingKind::Hmm,
         }),
+        threshold: None,
     };
     if let Some(d) = &a.out_dir {
         std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;

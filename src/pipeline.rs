@@ -70,6 +70,8 @@ pub struct DetectOptions {
     pub filter: Option<FilterKind>,
     pub segments: Option<SegmentSettings>,
     pub smoothing: Option<crate::smooth::SmoothingKind>,
+    /// Decision threshold on the probability (default: the model's `smoothing.threshold`).
+    pub threshold: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -159,6 +161,13 @@ pub fn detect(take: &Take, model: &Model, opts: &DetectOptions) -> Result<Detect
     let mut smoothing = model.smoothing;
     if let Some(k) = opts.smoothing {
         smoothing.kind = k;
+    }
+    // The model's threshold was chosen for its SVM; the other methods decide at 0.5.
+    if method != Method::Svm {
+        smoothing.threshold = 0.5;
+    }
+    if let Some(t) = opts.threshold {
+        smoothing.threshold = t;
     }
     let analysis = analyse(take, &filter)?;
     let mut scores = sample_scores(method, model, &analysis.features, &analysis.samples.times)?;

@@ -24,6 +24,14 @@ pub struct Smoothing {
     pub kind: SmoothingKind,
     /// Mean time between state switches the HMM assumes (seconds).
     pub switch_time_s: f64,
+    /// Decision threshold on the probability: planted where p > threshold (thresholding); for the HMM the
+    /// emissions are divided by the threshold's odds, so a lone sample decides the same way.
+    #[serde(default = "half")]
+    pub threshold: f64,
+}
+
+fn half() -> f64 {
+    0.5
 }
 
 impl Default for Smoothing {
@@ -31,6 +39,7 @@ impl Default for Smoothing {
         Smoothing {
             kind: SmoothingKind::Threshold,
             switch_time_s: 0.3,
+            threshold: 0.5,
         }
     }
 }
@@ -38,12 +47,19 @@ impl Default for Smoothing {
 /// Decide planted / not per sample.
 pub fn decide(p: &[f64], times: &[f64], s: &Smoothing) -> Vec<bool> {
     match s.kind {
-        SmoothingKind::Threshold => p.iter().map(|v| *v > 0.5).collect(),
-        SmoothingKind::Hmm => viterbi(p, times, s.switch_time_s),
+        SmoothingKind::Threshold => p.iter().map(|v| *v > s.threshold).collect(),
+        SmoothingKind::Hmm => viterbi_at(p, times, s.switch_time_s, s.threshold),
     }
 }
 
 pub fn viterbi(p: &[f64], times: &[f64], switch_time_s: f64) -> Vec<bool> {
+    viterbi_at(p, times, switch_time_s, 0.5)
+}
+
+/// Viterbi with emissions p / threshold (planted) and (1 - p) / (1 - threshold) (not planted).
+pub fn viterbi_at(p: &[f64], times: &[f64], switch_time_s: f64, threshold: f64) -> Vec<bool> {
+    let thr = threshold.clamp(1e-3, 1.0 - 1e-3);
+    let (lt, lnt) = (thr.ln(), (1.0 - thr).ln());
     let n = p.len();
     if n == 0 {
         return Vec::new();
@@ -51,9 +67,9 @@ pub fn viterbi(p: &[f64], times: &[f64], switch_time_s: f64) -> Vec<bool> {
     let emit = |v: f64, planted: bool| {
         let v = v.clamp(1e-4, 1.0 - 1e-4);
         if planted {
-            v.ln()
+            v.ln() - lt
         } else {
-            (1.0 - v).ln()
+            (1.0 - v).ln() - lnt
         }
     };
     let tau = switch_time_s.max(1e-6);

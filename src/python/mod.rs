@@ -766,6 +766,7 @@ fn detect(
         filter: filter_arg(filter)?,
         segments: Some(seg),
         smoothing: smoothing_arg(smoothing)?,
+        threshold: None,
     };
     let t = take.inner.clone();
     let mm = m.clone();
