@@ -44,7 +44,7 @@ pub enum FeatureSet {
 }
 
 /// Bumped whenever a feature's definition changes: a model trained on other definitions is refused.
-pub const FEATURE_VERSION: u32 = 2;
+pub const FEATURE_VERSION: u32 = 3;
 
 pub const PAPER_NAMES: [&str; 10] = [
     "f1_toe_height",
@@ -59,7 +59,7 @@ pub const PAPER_NAMES: [&str; 10] = [
     "f10_ankle_speed",
 ];
 
-pub const EXTENDED_NAMES: [&str; 14] = [
+pub const EXTENDED_NAMES: [&str; 22] = [
     "toe_height_rel",
     "ankle_height_rel",
     "toe_fwd",
@@ -74,13 +74,21 @@ pub const EXTENDED_NAMES: [&str; 14] = [
     "other_toe_height_rel",
     "toe_speed_wide",
     "ankle_speed_wide",
+    "ankle_height_min",
+    "toe_height_med",
+    "ankle_height_med",
+    "toe_speed_wide2",
+    "ankle_speed_wide2",
+    "ankle_speed_med",
+    "toe_height_max",
+    "ankle_height_max",
 ];
 
 /// The shipped SVM's inputs: heights and speeds of the foot joints only, each relative to the take itself.
 /// Joint angles (F3-F5) and body-frame positions depend on how a skeleton places its knee, hip and toe joints,
 /// which differs between mocap marker skeletons and Kinect's depth-image joints; camera coordinates (F6-F8)
 /// depend on where the actor stood. The evaluation (docs/evaluation.md) measures the paper's set against this one.
-pub const EXTENDED_SVM: [&str; 13] = [
+pub const EXTENDED_SVM: [&str; 21] = [
     "toe_height_rel",
     "ankle_height_rel",
     "f9_toe_speed",
@@ -94,6 +102,14 @@ pub const EXTENDED_SVM: [&str; 13] = [
     "other_toe_height_rel",
     "toe_speed_wide",
     "ankle_speed_wide",
+    "ankle_height_min",
+    "toe_height_med",
+    "ankle_height_med",
+    "toe_speed_wide2",
+    "ankle_speed_wide2",
+    "ankle_speed_med",
+    "toe_height_max",
+    "ankle_height_max",
 ];
 
 impl FeatureSet {
@@ -285,6 +301,7 @@ pub fn compute(
         let toe_v = speeds(times, &traj(f.toe));
         let ank_v = speeds(times, &traj(f.ankle));
         let toe_speed: Vec<f64> = toe_v.iter().map(|v| geom::norm(*v)).collect();
+        let ank_speed: Vec<f64> = ank_v.iter().map(|v| geom::norm(*v)).collect();
         for i in 0..n {
             let (hip, knee, ankle, toe) = (p(i, f.hip), p(i, f.knee), p(i, f.ankle), p(i, f.toe));
             let thigh = geom::sub(knee, hip);
@@ -349,7 +366,31 @@ pub fn compute(
                         0.0
                     }
                 };
+                let fold =
+                    |v: &[f64], init: f64, f: fn(f64, f64) -> f64| v.iter().copied().fold(init, f);
+                let med = |v: &[f64]| {
+                    let mut w = v.to_vec();
+                    geom::median(&mut w).unwrap_or(0.0)
+                };
+                let w2 = window(0.133);
+                let (a2, b2) = (w2.start, w2.end - 1);
+                let wide2 = |j: usize| {
+                    let dt = times[b2] - times[a2];
+                    if dt > 0.0 {
+                        geom::dist(p(b2, j), p(a2, j)) / dt / leg
+                    } else {
+                        0.0
+                    }
+                };
                 let e = &mut row[10..];
+                e[14] = fold(&ank_rel[fi][window(0.1)], f64::INFINITY, f64::min);
+                e[15] = med(&toe_rel[fi][window(0.1)]);
+                e[16] = med(&ank_rel[fi][window(0.1)]);
+                e[17] = wide2(f.toe);
+                e[18] = wide2(f.ankle);
+                e[19] = med(&ank_speed[window(0.067)]);
+                e[20] = fold(&toe_rel[fi][window(0.2)], f64::NEG_INFINITY, f64::max);
+                e[21] = fold(&ank_rel[fi][window(0.2)], f64::NEG_INFINITY, f64::max);
                 e[0] = toe_rel[fi][i];
                 e[1] = ank_rel[fi][i];
                 e[2] = geom::dot(rel, fwd) / leg;
@@ -435,6 +476,6 @@ mod tests {
         let r = f.row(1, 1);
         let expect_f3 = geom::angle([0.0, -0.4, 0.2], [0.0, -0.4, -0.2]).to_degrees();
         assert!((r[2] - expect_f3).abs() < 1e-9);
-        assert_eq!(f.k, 24);
+        assert_eq!(f.k, 32);
     }
 }

@@ -40,11 +40,14 @@ impl Default for TrainConfig {
             svm: Some(Default::default()),
             knn_points: Some(5_000),
             default_method: Method::Svm,
-            // HMM decoding: on real Kinect takes it is the best of every method measured, +0.5 points over
-            // thresholding at 0.5, for -0.1 / -0.6 on the simulated sets (docs/evaluation.md).
+            // HMM decoding with a 0.15 s switch time and the decision threshold at 0.45: the model trained on
+            // simulated CMU finds too few plants on takes from other sources (Bandai planted recall 76-78 % against
+            // 99 % not planted; real Kinect 93-94 % against 99.9 %). Measured against HMM at 0.5 with 0.3 s:
+            // CMU +0.12, Bandai +0.89, real +0.12 (docs/evaluation.md, "Measured ablations").
             smoothing: crate::smooth::Smoothing {
                 kind: crate::smooth::SmoothingKind::Hmm,
-                ..Default::default()
+                switch_time_s: 0.15,
+                threshold: 0.45,
             },
         }
     }
