@@ -962,21 +962,31 @@ pub fn train(
 
     let t_cv = Instant::now();
     let mut cells = Vec::new();
-    // Per cell, the out-of-fold decision values (positions in `used`).
-    let mut oof: Vec<Option<Vec<f64>>> = Vec::new();
+    // Per cell, the out-of-fold decision values (positions in `used`) and which positions a fold scored.
+    #[allow(clippy::type_complexity)]
+    let mut oof: Vec<Option<(Vec<f64>, Vec<bool>)>> = Vec::new();
     for &nu in &opts.nu_grid {
         for &gs in &opts.gamma_scale_grid {
             let gamma = gs / k as f64;
             let t = Instant::now();
             let mut dec = vec![0.0; used.len()];
+            let mut scored = vec![false; used.len()];
             let mut fold_acc = Vec::new();
             let mut svs = 0usize;
             let mut note = None;
+            let mut trained_folds = 0usize;
             for f in 0..folds {
                 let (tr, te): (Vec<usize>, Vec<usize>) =
                     (0..used.len()).partition(|&p| fold_of[p] != f);
                 let tr_rows: Vec<usize> = tr.iter().map(|&p| used[p]).collect();
                 let te_rows: Vec<usize> = te.iter().map(|&p| used[p]).collect();
+                // A fold whose training groups hold one class only (e.g. two takes, one of them a foot
+                // planted throughout) cannot be fitted; it is left out of the cross-validation instead of
+                // failing every cell. The final model still trains on everything.
+                let tr_pos = tr_rows.iter().filter(|&&i| y[i]).count();
+                if tr_pos == 0 || tr_pos == tr_rows.len() {
+                    continue;
+                }
                 let model = match fit_rows(
                     x,
                     k,
@@ -1005,15 +1015,21 @@ pub fn train(
                 fold_acc.push(correct as f64 / te_rows.len().max(1) as f64);
                 for (p, hv) in te.iter().zip(h) {
                     dec[*p] = hv;
+                    scored[*p] = true;
                 }
+                trained_folds += 1;
+            }
+            if note.is_none() && trained_folds == 0 {
+                note = Some("every fold's training groups hold one class only".into());
             }
             let ok = note.is_none();
+            let n_scored = scored.iter().filter(|b| **b).count();
             let accuracy = ok.then(|| {
                 used.iter()
                     .enumerate()
-                    .filter(|(p, &i)| (dec[*p] > 0.0) == y[i])
+                    .filter(|(p, &i)| scored[*p] && (dec[*p] > 0.0) == y[i])
                     .count() as f64
-                    / used.len() as f64
+                    / n_scored.max(1) as f64
             });
             cells.push(CvCell {
                 nu,
@@ -1024,7 +1040,7 @@ pub fn train(
                 seconds: t.elapsed().as_secs_f64(),
                 note,
             });
-            oof.push(ok.then_some(dec));
+            oof.push(ok.then_some((dec, scored)));
         }
     }
     let cv_seconds = t_cv.elapsed().as_secs_f64();
@@ -1050,7 +1066,16 @@ pub fn train(
         .map(|&i| if y[i] { 1.0 } else { -1.0 })
         .collect();
     let platt = match &oof[b] {
-        Some(dec) => sigmoid_train(dec, &labels_pm),
+        Some((dec, scored)) => {
+            let (d, l): (Vec<f64>, Vec<f64>) = dec
+                .iter()
+                .zip(&labels_pm)
+                .zip(scored)
+                .filter(|(_, s)| **s)
+                .map(|((d, l), _)| (*d, *l))
+                .unzip();
+            sigmoid_train(&d, &l)
+        }
         None => (-1.0, 0.0),
     };
     let t_fin = Instant::now();
@@ -1581,9 +1606,14 @@ mod tests {
         ))
         .contains("nu"));
         assert!(msg(train(&[], 0, 10, &[], &[], &o)).contains("all"));
-        // Each group of a single class: every fold trains on one class only.
+        // Each group of a single class: the folds that train on one class only are left out of the
+        // cross-validation, the others still score the cells.
         let yg: Vec<bool> = g.iter().map(|v| *v == 0).collect();
-        assert!(msg(train(&x, n, 10, &yg, &g, &o)).contains("no (nu, gamma) cell could be trained"));
+        assert!(train(&x, n, 10, &yg, &g, &o).is_ok());
+        // Two groups, one class each: no fold can train at all.
+        let g2: Vec<u32> = (0..n as u32).map(|i| i % 2).collect();
+        let y2: Vec<bool> = g2.iter().map(|v| *v == 0).collect();
+        assert!(msg(train(&x, n, 10, &y2, &g2, &o)).contains("one class only"));
         // More groups than the cap: one sample each.
         let many: Vec<u32> = (0..n as u32).collect();
         assert_eq!(subsample(&y, &many, Subsample::Cap(10)).unwrap().len(), n);
