@@ -17,7 +17,7 @@ impl std::fmt::Display for Location {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut parts = Vec::new();
         if let Some(p) = &self.path {
-            parts.push(p.display().to_string());
+            parts.push(one_line(&p.display().to_string()));
         }
         if let Some(l) = self.line {
             parts.push(format!("line {l}"));
@@ -26,7 +26,7 @@ impl std::fmt::Display for Location {
             parts.push(format!("frame {fr}"));
         }
         if let Some(c) = &self.column {
-            parts.push(format!("column {c}"));
+            parts.push(format!("column {}", shown(c)));
         }
         if parts.is_empty() {
             write!(f, "<input>")
@@ -147,5 +147,57 @@ impl Error {
             },
             other => other,
         }
+    }
+}
+
+/// Input text quoted in a message: control characters escaped (a CSV cell may hold a quoted newline, and the CLI
+/// promises one line) and anything past 40 characters cut with an ellipsis (a whole frame line is no help).
+pub fn shown(s: &str) -> String {
+    const MAX: usize = 40;
+    let mut out = one_line(&s.chars().take(MAX).collect::<String>());
+    if s.chars().nth(MAX).is_some() {
+        out.push('…');
+    }
+    out
+}
+
+/// `s` with control characters (newlines above all) escaped, so that a message built from it stays one line.
+pub fn one_line(s: &str) -> String {
+    if !s.chars().any(char::is_control) {
+        return s.to_string();
+    }
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+/// A serde_json error's message without its " at line L column C" tail (the location goes into [`Location`]),
+/// on one line.
+pub fn json_message(e: &serde_json::Error) -> String {
+    let s = e.to_string();
+    let tail = format!(" at line {} column {}", e.line(), e.column());
+    one_line(s.strip_suffix(&tail).unwrap_or(&s))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quoted_input_stays_on_one_line() {
+        assert_eq!(shown("abc"), "abc");
+        assert_eq!(shown("a\nb\r"), "a\\nb\\r");
+        let long = "x".repeat(50);
+        assert_eq!(shown(&long), format!("{}…", "x".repeat(40)));
+        // Cut on characters, not bytes.
+        assert_eq!(shown(&"é".repeat(41)), format!("{}…", "é".repeat(40)));
+        let e = serde_json::from_str::<serde_json::Value>("[1,").unwrap_err();
+        assert_eq!(json_message(&e), "EOF while parsing a value");
     }
 }

@@ -92,7 +92,7 @@ pub fn read_labels(path: &Path, n_frames: usize) -> Result<[Vec<bool>; 2]> {
                 _ => {
                     return Err(Error::Labels {
                         at: at(*line),
-                        message: format!("label '{v}' is not 0 or 1"),
+                        message: format!("label '{}' is not 0 or 1", crate::error::shown(v)),
                     })
                 }
             });

@@ -1135,7 +1135,11 @@ fn main() -> ExitCode {
     match res {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("footplant: error: {e}");
+            // One line whatever the message holds (the contract of every verb).
+            eprintln!(
+                "footplant: error: {}",
+                footplant::error::one_line(&e.to_string())
+            );
             ExitCode::from(2)
         }
     }

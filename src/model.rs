@@ -97,9 +97,13 @@ impl Model {
         let v: serde_json::Value = serde_json::from_str(text).map_err(|e| Error::Model {
             at: Location {
                 line: Some(e.line()),
+                column: Some(e.column().to_string()),
                 ..at()
             },
-            message: format!("not a valid model file (corrupt or truncated JSON: {e})"),
+            message: format!(
+                "not a valid model file (corrupt or truncated JSON: {})",
+                crate::error::json_message(&e)
+            ),
         })?;
         let fmt = v.get("format").and_then(|f| f.as_str());
         if fmt != Some(MODEL_FORMAT) {
@@ -122,7 +126,10 @@ impl Model {
         }
         let m: Model = serde_json::from_value(v).map_err(|e| Error::Model {
             at: at(),
-            message: format!("model file is incomplete or has wrong fields: {e}"),
+            message: format!(
+                "model file is incomplete or has wrong fields: {}",
+                crate::error::one_line(&e.to_string())
+            ),
         })?;
         if m.feature_version != FEATURE_VERSION {
             return Err(Error::Model {

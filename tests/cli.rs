@@ -502,6 +502,213 @@ fn rejects_corrupt_models() {
     assert!(e.contains("not a footplant model"), "{e}");
 }
 
+// ---------------------------------------------------------------------------------------------------------
+// The malformed-input table (docs/reliability.md): every case with the exact line it must print, through both
+// `detect` and `lock`.
+
+/// One malformed input. `expect` is the whole stderr line with `{take}` standing for the take's path and
+/// `{model}` for the model's (when `model` is given, it is passed with --model).
+struct Case {
+    name: &'static str,
+    contents: Vec<u8>,
+    model: Option<Vec<u8>>,
+    expect: &'static str,
+}
+
+fn case(name: &'static str, contents: impl Into<Vec<u8>>, expect: &'static str) -> Case {
+    Case {
+        name,
+        contents: contents.into(),
+        model: None,
+        expect,
+    }
+}
+
+/// A v1 CSV of `n` walking frames with the cell at (data row `row`, column `col`) replaced.
+fn v1_csv_with(n: usize, seed: u64, edits: &[(usize, usize, &str)]) -> String {
+    let csv = v1_csv(&walk_frames(n, 0.0, seed));
+    let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
+    for (row, col, v) in edits {
+        let mut cells: Vec<String> = lines[row + 1].split(',').map(str::to_string).collect();
+        cells[*col] = v.to_string();
+        lines[row + 1] = cells.join(",");
+    }
+    lines.join("\n") + "\n"
+}
+
+/// A v1 CSV whose timestamps are given (ms).
+fn v1_csv_times(times: &[f64], seed: u64) -> String {
+    let frames = walk_frames(times.len(), 0.0, seed);
+    let csv = v1_csv(&frames);
+    let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
+    for (f, t) in times.iter().enumerate() {
+        let rest = lines[f + 1].split_once(',').unwrap().1.to_string();
+        lines[f + 1] = format!("{t:.3},{rest}");
+    }
+    lines.join("\n") + "\n"
+}
+
+fn malformed_cases() -> Vec<Case> {
+    let walk = v1_csv(&walk_frames(20, 0.0, 21));
+    let bvh = small_bvh(20);
+    let motion = bvh.find("MOTION").unwrap();
+    let mut cases = vec![
+        case("empty.csv", "", "{take}: empty file: no header and no frames"),
+        case("blank_lines.csv", "\n \n\n", "{take}: empty file: no header and no frames"),
+        case("header_only.csv", v1_header() + "\n", "{take}, line 1: header only: the file has no frames"),
+        case("ragged.csv", walk.clone() + "5700.0,0.1,0.2,2.5\n", "{take}, line 22: ragged row: 4 fields where the header has 61"),
+        case("text_in_number.csv", v1_csv_with(20, 22, &[(3, 47, "left-foot")]), "{take}, line 5, column FootLeftY: not a number: 'left-foot'"),
+        case("nan_everywhere.csv", v1_csv_filled(20, "NaN"), "{take}: no frame has a tracked foot or ankle joint (all missing, zero or NaN)"),
+        case("inf.csv", v1_csv_with(20, 23, &[(4, 46, "inf")]), "{take}, line 6, frame 4, column FootLeft: infinite coordinate"),
+        case("neg_infinity.csv", v1_csv_with(20, 23, &[(7, 2, "-Infinity")]), "{take}, line 9, frame 7, column HipCenter: infinite coordinate"),
+        case("zeros.csv", v1_csv_filled(20, "0"), "{take}: no frame has a tracked foot or ankle joint (all missing, zero or NaN)"),
+        case("head_only.csv", {
+            let mut s = String::from("Timestamp,HeadX,HeadY,HeadZ\n");
+            for f in 0..30 {
+                s.push_str(&format!("{:.3},0.01,1.65,2.5\n", stamp(f)));
+            }
+            s
+        }, "{take}: no joint found for left_hip, right_hip, left_knee, right_knee, left_ankle, right_ankle, left_toe, right_toe among the take's joints (Head); name them with --joint-map"),
+        case("one_frame.csv", v1_csv(&walk_frames(1, 0.0, 24)), "{take}, line 2, frame 0: the take has 1 frame; at least 2 are needed to measure motion"),
+        case("same_time.csv", v1_csv_times(&[5000.0; 20], 25), "{take}: every frame has the same time; give the frame rate with --fps"),
+        case("backwards.csv", v1_csv_times(&(0..20).map(|f| if f == 9 { stamp(7) } else { stamp(f) }).collect::<Vec<_>>(), 26), "{take}, line 11, frame 9: time goes backwards (0.2333 s after 0.2667 s); frames must be in time order"),
+        case("nan_time.csv", v1_csv_with(20, 27, &[(5, 0, "nan")]), "{take}, line 7, column Timestamp: time is empty or not finite"),
+        case("huge.csv", v1_csv_filled(20, "1e30"), "{take}, line 2, frame 0, column HipCenter: coordinate 1.000e30 m is implausible for a body (limit 1000 m); wrong --units?"),
+        case("one_huge.csv", v1_csv_with(20, 28, &[(2, 1, "1e30")]), "{take}, line 4, frame 2, column HipCenter: coordinate 1.000e30 m is implausible for a body (limit 1000 m); wrong --units?"),
+        case("mixed_units.csv", {
+            // Rows 0-9 in metres, 10-19 in millimetres.
+            let mut frames = walk_frames(20, 0.0, 29);
+            for p in frames.iter_mut().skip(10) {
+                for q in p.iter_mut() {
+                    for v in q.iter_mut() {
+                        *v *= 1000.0;
+                    }
+                }
+            }
+            v1_csv(&frames)
+        }, "{take}, line 2, frame 0: the body's size changes 897-fold between frames (leg 0.7989 here, 716.7000 at frame 10, in file units); are some rows in other units?"),
+        case("not_utf8.csv", {
+            let mut b = walk.clone().into_bytes();
+            let i = b.iter().position(|c| *c == b'\n').unwrap() + 3;
+            b[i] = 0xff;
+            b
+        }, "{take}, line 2: not UTF-8 text (is this a binary file?)"),
+        case("fewer_channels.bvh", bvh.replacen("CHANNELS 3 Zrotation", "CHANNELS 2 Zrotation", 1), "{take}, line 9: expected JOINT, End Site or '}', found 'Yrotation' (more channel names than the CHANNELS count?)"),
+        case("more_channels.bvh", bvh.replacen("CHANNELS 3 Zrotation", "CHANNELS 4 Zrotation", 1), "{take}, line 10: unknown channel 'JOINT' (wrong channel count on the CHANNELS line?)"),
+        case("seven_channels.bvh", bvh.replacen("CHANNELS 3 Zrotation Xrotation Yrotation", "CHANNELS 7 Zrotation Xrotation Yrotation Xposition Yposition Zposition Xrotation", 1), "{take}, line 9: 7 channels on one joint; at most 6 exist"),
+        case("short_frame.bvh", {
+            let mut lines: Vec<String> = bvh.lines().map(str::to_string).collect();
+            let last = lines.len() - 1;
+            let cut = lines[last].rfind(' ').unwrap();
+            lines[last].truncate(cut);
+            lines.join("\n") + "\n"
+        }, "{take}, line 77: 29 values on a frame line where the hierarchy has 30 channels"),
+        case("truncated_motion.bvh", {
+            let cut = bvh[..motion + (bvh.len() - motion) / 2].rfind('\n').unwrap() + 1;
+            bvh[..cut].to_string()
+        }, "{take}, line 66: truncated MOTION: 'Frames: 20' but only 9 frame lines"),
+        case("no_motion.bvh", &bvh[..motion], "{take}: no MOTION section (is the file truncated?)"),
+        case("no_frame_time.bvh", bvh.replace("Frame Time: 0.0333333\n", ""), "{take}, line 57: expected 'Frame Time: seconds', found '0.000 92 0 0 0 0  0 -0.000 0  0 0.000 0 …'"),
+        case("zero_frame_time.bvh", bvh.replace("Frame Time: 0.0333333", "Frame Time: 0"), "{take}, line 57: Frame Time must be positive, got 0"),
+        case("zero_frames.bvh", format!("{}MOTION\nFrames: 0\nFrame Time: 0.0333333\n", &bvh[..motion]), "{take}, line 56: the BVH has zero frames"),
+        case("no_frames_line.bvh", bvh.replace("Frames: 20\n", ""), "{take}, line 56: expected 'Frames: N', found 'Frame Time: 0.0333333'"),
+        case("not_azure.json", r#"{"frames": 3}"#, "{take}: Azure Kinect JSON: no \"frames\" array at the top level (is this an offline-processor output?)"),
+        case("broken.json", r#"{"frames": [{"timestamp_usec": 0, "bodies": [{"body_id": 1, "joint_positions": [[1, 2"#, "{take}, line 1, column 85: broken JSON: EOF while parsing a list"),
+        case("azure_empty_frames.json", r#"{"frames": []}"#, "{take}: Azure Kinect JSON: \"frames\" is empty"),
+        case("azure_no_timestamp.json", r#"{"frames": [{"bodies": []}]}"#, "{take}, frame 0: Azure Kinect JSON: frame without a numeric \"timestamp_usec\""),
+        case("azure_short_body.json", r#"{"frames": [{"timestamp_usec": 0, "bodies": [{"body_id": 1, "joint_positions": [[1, 2, 3]]}]}]}"#, "{take}, frame 0: Azure Kinect JSON: 1 joint positions where there are 32 joint names"),
+        case("azure_string_coordinate.json", {
+            let jp: Vec<serde_json::Value> = (0..32).map(|j| if j == 3 { serde_json::json!([1, "2", 3]) } else { serde_json::json!([1, 2, 3]) }).collect();
+            serde_json::json!({"frames": [{"timestamp_usec": 0, "bodies": [{"body_id": 1, "joint_positions": jp}]}]}).to_string()
+        }, "{take}, frame 0, column NECK: Azure Kinect JSON: a coordinate is not a number"),
+        case("utkinect_short_line.txt", {
+            let row = |id: usize| format!("{id}{}\n", " 0.5".repeat(60));
+            row(1) + &row(2) + "3 0.5 0.5\n"
+        }, "{take}, line 3: 3 fields where the UTKinect layout has 61 (frame id + 20 joints x 3)"),
+        case("unknown.xyz", &b"\x00\x01 this is not a take \xff\xfe\n1 2 3\n"[..], "{take}: unknown take format (extension '.xyz' and content match no reader; use --format csv|utkinect|kinect-v2-stream|bvh|azure-json)"),
+    ];
+    let model = footplant::model::DEFAULT_MODEL_JSON;
+    let mut v: serde_json::Value = serde_json::from_str(model).unwrap();
+    v["version"] = serde_json::json!(99);
+    for (name, m, expect) in [
+        ("model_v99", v.to_string(), "{model}: model file version 99; this footplant (v0.1.0) reads version 1: retrain it with `footplant train`"),
+        ("model_truncated", model[..model.len() / 2].to_string(), "{model}, line 1, column 315285: not a valid model file (corrupt or truncated JSON: EOF while parsing a value)"),
+        ("model_other_format", r#"{"format": "something-else", "version": 1}"#.to_string(), "{model}: not a footplant model (format tag Some(\"something-else\"), expected \"footplant-model\")"),
+        ("model_empty", String::new(), "{model}, line 1, column 0: not a valid model file (corrupt or truncated JSON: EOF while parsing a value)"),
+    ] {
+        cases.push(Case {
+            name,
+            contents: walk.clone().into_bytes(),
+            model: Some(m.into_bytes()),
+            expect,
+        });
+    }
+    cases
+}
+
+#[test]
+fn malformed_input_table() {
+    let mut wrong = Vec::new();
+    for c in malformed_cases() {
+        for verb in ["detect", "lock"] {
+            let (d, out) = workdir();
+            let take_name = if c.model.is_some() {
+                "walk.csv"
+            } else {
+                c.name
+            };
+            let take = write(d.path(), take_name, &c.contents);
+            let model = c
+                .model
+                .as_ref()
+                .map(|m| write(d.path(), &format!("{}.json", c.name), m));
+            let target = out.join("OUT.csv");
+            let mut args: Vec<&OsStr> = vec![
+                OsStr::new(verb),
+                take.as_os_str(),
+                OsStr::new("-o"),
+                target.as_os_str(),
+            ];
+            if let Some(m) = &model {
+                args.extend([OsStr::new("--model"), m.as_os_str()]);
+            }
+            let o = run(&args);
+            let err = stderr(&o);
+            let want = c
+                .expect
+                .replace("{take}", &take.display().to_string())
+                .replace(
+                    "{model}",
+                    &model
+                        .as_ref()
+                        .map(|m| m.display().to_string())
+                        .unwrap_or_default(),
+                );
+            let want = format!("footplant: error: {want}");
+            let ok = o.status.code() == Some(2)
+                && err.trim_end() == want
+                && err.lines().count() == 1
+                && o.stdout.is_empty()
+                && files_in(&out).is_empty();
+            if !ok {
+                wrong.push(format!(
+                    "{} ({verb}): exit {:?}, files {:?}\n  got:  {}\n  want: {want}",
+                    c.name,
+                    o.status.code(),
+                    files_in(&out),
+                    err.trim_end()
+                ));
+            }
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "{} cases differ:\n{}",
+        wrong.len(),
+        wrong.join("\n")
+    );
+}
+
 #[test]
 fn missing_input_file_is_one_line() {
     let (d, out) = workdir();

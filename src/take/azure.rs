@@ -20,7 +20,7 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
     let v: Value = serde_json::from_slice(bytes).map_err(|e| {
         Error::format(
             Location::line(e.line()).with_column(e.column().to_string()),
-            format!("broken JSON: {e}"),
+            format!("broken JSON: {}", crate::error::json_message(&e)),
         )
     })?;
     let frames = v.get("frames").and_then(Value::as_array).ok_or_else(|| {

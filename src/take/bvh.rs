@@ -7,7 +7,7 @@
 //! what the Bandai-Namco files need (6 channels on every joint, positions equal to the offsets).
 
 use super::{Format, RawTake, Tracking, Units};
-use crate::error::{Error, Location, Result};
+use crate::error::{shown, Error, Location, Result};
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -51,7 +51,7 @@ impl<'a> Tokens<'a> {
         if !t.eq_ignore_ascii_case(word) {
             return Err(Error::format(
                 Location::line(line),
-                format!("expected '{word}', found '{t}'"),
+                format!("expected '{word}', found '{}'", shown(t)),
             ));
         }
         Ok(line)
@@ -61,7 +61,7 @@ impl<'a> Tokens<'a> {
         let v: f64 = t.parse().map_err(|_| {
             Error::format(
                 Location::line(line),
-                format!("expected a number for {what}, found '{t}'"),
+                format!("expected a number for {what}, found '{}'", shown(t)),
             )
         })?;
         if !v.is_finite() {
@@ -105,10 +105,31 @@ fn parse_joint(
 
 #[inline(never)]
 fn unexpected(t: &str, line: usize) -> Error {
+    // A channel name here means the CHANNELS count is smaller than the names listed after it.
+    let hint = if channel(t).is_some() {
+        " (more channel names than the CHANNELS count?)"
+    } else {
+        ""
+    };
     Error::format(
         Location::line(line),
-        format!("expected JOINT, End Site or '}}', found '{t}'"),
+        format!(
+            "expected JOINT, End Site or '}}', found '{}'{hint}",
+            shown(t)
+        ),
     )
+}
+
+fn channel(name: &str) -> Option<Channel> {
+    match name.to_ascii_lowercase().as_str() {
+        "xposition" => Some(Channel::Pos(0)),
+        "yposition" => Some(Channel::Pos(1)),
+        "zposition" => Some(Channel::Pos(2)),
+        "xrotation" => Some(Channel::Rot(0)),
+        "yrotation" => Some(Channel::Rot(1)),
+        "zrotation" => Some(Channel::Rot(2)),
+        _ => None,
+    }
 }
 
 /// `{`, OFFSET and CHANNELS of a joint; pushes the node and returns its index.
@@ -151,7 +172,7 @@ fn parse_joint_head(
         let n: usize = t.parse().map_err(|_| {
             Error::format(
                 Location::line(line),
-                format!("expected a channel count, found '{t}'"),
+                format!("expected a channel count, found '{}'", shown(t)),
             )
         })?;
         if n > 6 {
@@ -162,22 +183,15 @@ fn parse_joint_head(
         }
         for _ in 0..n {
             let (c, line) = tk.next("channel name")?;
-            let ch = match c.to_ascii_lowercase().as_str() {
-                "xposition" => Channel::Pos(0),
-                "yposition" => Channel::Pos(1),
-                "zposition" => Channel::Pos(2),
-                "xrotation" => Channel::Rot(0),
-                "yrotation" => Channel::Rot(1),
-                "zrotation" => Channel::Rot(2),
-                _ => {
-                    return Err(Error::format(
-                        Location::line(line),
-                        format!(
-                            "unknown channel '{c}' (wrong channel count on the CHANNELS line?)"
-                        ),
-                    ))
-                }
-            };
+            let ch = channel(c).ok_or_else(|| {
+                Error::format(
+                    Location::line(line),
+                    format!(
+                        "unknown channel '{}' (wrong channel count on the CHANNELS line?)",
+                        shown(c)
+                    ),
+                )
+            })?;
             nodes[me].channels.push(ch);
         }
         *nch += n;
@@ -280,7 +294,7 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
         .ok_or_else(|| {
             Error::format(
                 Location::line(fl),
-                format!("expected 'Frames: N', found '{frames_line}'"),
+                format!("expected 'Frames: N', found '{}'", shown(frames_line)),
             )
         })?;
     let (tl, time_line) = next_line("Frame Time:")?;
@@ -290,7 +304,10 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
         .ok_or_else(|| {
             Error::format(
                 Location::line(tl),
-                format!("expected 'Frame Time: seconds', found '{time_line}'"),
+                format!(
+                    "expected 'Frame Time: seconds', found '{}'",
+                    shown(time_line)
+                ),
             )
         })?;
     if !(frame_time.is_finite() && frame_time > 0.0) {
@@ -343,7 +360,7 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
             vals[k] = t.parse::<f64>().map_err(|_| {
                 Error::format(
                     Location::line(l).with_column(format!("value {}", k + 1)),
-                    format!("not a number: '{t}'"),
+                    format!("not a number: '{}'", shown(t)),
                 )
             })?;
             k += 1;

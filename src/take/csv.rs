@@ -360,7 +360,7 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
             parse_cell(t).ok_or_else(|| {
                 Error::format(
                     Location::line(line).with_column(header[c].trim().to_string()),
-                    format!("not a number: '{}'", t.trim()),
+                    format!("not a number: '{}'", crate::error::shown(t.trim())),
                 )
             })
         };
@@ -373,7 +373,7 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
                         Location::line(line).with_column(header[c].trim().to_string()),
                         format!(
                             "not a tracking state: '{}' (use 0/1/2 or NotTracked/Inferred/Tracked)",
-                            cell(c).unwrap_or("").trim()
+                            crate::error::shown(cell(c).unwrap_or("").trim())
                         ),
                     )
                 })?,

@@ -345,8 +345,17 @@ fn apply(r: &[[f64; 3]; 3], s: f64, p: Vec3) -> Vec3 {
     ]
 }
 
-/// The file's typical leg length (hip to knee to ankle, median over frames) in file units, or pelvis to ankle.
+/// The file's typical leg length (hip to knee to ankle, median over frames) in file units.
 fn leg_length(raw: &RawTake, roles: &RoleMap) -> Option<f64> {
+    let mut lens: Vec<f64> = leg_lengths(raw, roles)
+        .into_iter()
+        .map(|(_, l)| l)
+        .collect();
+    geom::median(&mut lens).filter(|l| *l > 0.0)
+}
+
+/// Leg lengths (hip to knee to ankle, each side where all three are present) with their frame, file units.
+fn leg_lengths(raw: &RawTake, roles: &RoleMap) -> Vec<(usize, f64)> {
     let nj = raw.n_joints();
     let mut lens = Vec::new();
     for f in 0..raw.n_frames() {
@@ -361,11 +370,43 @@ fn leg_length(raw: &RawTake, roles: &RoleMap) -> Option<f64> {
             (Role::RightHip, Role::RightKnee, Role::RightAnkle),
         ] {
             if let (Some(h), Some(k), Some(a)) = (p(h), p(k), p(a)) {
-                lens.push(geom::dist(h, k) + geom::dist(k, a));
+                lens.push((f, geom::dist(h, k) + geom::dist(k, a)));
             }
         }
     }
-    geom::median(&mut lens).filter(|l| *l > 0.0)
+    lens
+}
+
+/// How far one frame's leg may be from the take's median leg before the take is refused as mixing units. A
+/// leg bends and Kinect's inferred joints wander, but hip-knee-ankle stays within tens of percent of its
+/// median; rows written in mm beside rows in m (or cm) are x1000 (x100) off.
+const MAX_LEG_RATIO: f64 = 5.0;
+
+/// Refuse a take whose body size jumps between frames by a unit factor: one scale is applied to the whole
+/// take, so some rows would be read in the wrong unit.
+fn check_one_scale(raw: &RawTake, roles: &RoleMap) -> std::result::Result<(), (usize, String)> {
+    let lens = leg_lengths(raw, roles);
+    let mut v: Vec<f64> = lens.iter().map(|(_, l)| *l).collect();
+    let Some(med) = geom::median(&mut v).filter(|m| *m > 0.0) else {
+        return Ok(());
+    };
+    let odd = |l: f64| l > MAX_LEG_RATIO * med || l * MAX_LEG_RATIO < med;
+    let Some(&(f, l)) = lens.iter().find(|(_, l)| odd(*l)) else {
+        return Ok(());
+    };
+    // A frame of the take's usual size to name beside the odd one.
+    let (g, m) = lens
+        .iter()
+        .copied()
+        .find(|(_, l)| !odd(*l))
+        .unwrap_or((f, med));
+    Err((
+        f,
+        format!(
+            "the body's size changes {:.0}-fold between frames (leg {l:.4} here, {m:.4} at frame {g}, in file units); are some rows in other units?",
+            (l / m).max(m / l)
+        ),
+    ))
 }
 
 /// The file's up axis: the dominant component of (pelvis - ankles) summed over frames. People stand with their
@@ -515,6 +556,12 @@ impl RawTake {
             tracking,
             ..self
         };
+        if let Err((f, message)) = check_one_scale(&raw_view, &roles) {
+            return Err(Error::BadValue {
+                at: at(Some(f), raw_view.lines.get(f).copied().unwrap_or(0)),
+                message,
+            });
+        }
         let up = opts
             .up
             .or_else(|| detect_up(&raw_view, &roles))

@@ -53,7 +53,7 @@ fn num(tok: &str, line: usize, field: usize) -> Result<f64> {
     tok.parse::<f64>().map_err(|_| {
         Error::format(
             Location::line(line).with_column(format!("field {}", field + 1)),
-            format!("not a number: '{tok}'"),
+            format!("not a number: '{}'", crate::error::shown(tok)),
         )
     })
 }

@@ -1,0 +1,203 @@
+#!/usr/bin/env python3
+"""Write the committed fuzz seeds (fuzz/seeds/<target>/): synthetic takes of someone stepping in place in each
+layout, a trimmed copy of the default model (CMU-trained, so committable), and CMU excerpts of the committed
+sample. Nothing here comes from research-only data; fuzz/seed_corpus.sh adds excerpts of ../shared/data at run
+time into the (uncommitted) working corpora.
+
+    python3 fuzz/make_seeds.py
+"""
+
+import json
+import math
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+SEEDS = HERE / "seeds"
+
+V1 = ["HipCenter", "Spine", "ShoulderCenter", "Head", "ShoulderLeft", "ElbowLeft", "WristLeft", "HandLeft",
+      "ShoulderRight", "ElbowRight", "WristRight", "HandRight", "HipLeft", "KneeLeft", "AnkleLeft", "FootLeft",
+      "HipRight", "KneeRight", "AnkleRight", "FootRight"]
+# Kinect v2 order: v1's 20 (SpineBase..FootRight) then SpineShoulder and the hand extras.
+V2_EXTRA = ["SpineShoulder", "HandTipLeft", "ThumbLeft", "HandTipRight", "ThumbRight"]
+AZURE = ["PELVIS", "SPINE_NAVEL", "SPINE_CHEST", "NECK", "CLAVICLE_LEFT", "SHOULDER_LEFT", "ELBOW_LEFT",
+         "WRIST_LEFT", "HAND_LEFT", "HANDTIP_LEFT", "THUMB_LEFT", "CLAVICLE_RIGHT", "SHOULDER_RIGHT", "ELBOW_RIGHT",
+         "WRIST_RIGHT", "HAND_RIGHT", "HANDTIP_RIGHT", "THUMB_RIGHT", "HIP_LEFT", "KNEE_LEFT", "ANKLE_LEFT",
+         "FOOT_LEFT", "HIP_RIGHT", "KNEE_RIGHT", "ANKLE_RIGHT", "FOOT_RIGHT", "HEAD", "NOSE", "EYE_LEFT", "EAR_LEFT",
+         "EYE_RIGHT", "EAR_RIGHT"]
+
+REST = [[0.0, 0.95, 2.5], [0.0, 1.15, 2.5], [0.0, 1.45, 2.5], [0.0, 1.65, 2.5], [0.18, 1.42, 2.5],
+        [0.22, 1.15, 2.5], [0.24, 0.92, 2.5], [0.25, 0.85, 2.5], [-0.18, 1.42, 2.5], [-0.22, 1.15, 2.5],
+        [-0.24, 0.92, 2.5], [-0.25, 0.85, 2.5], [0.09, 0.90, 2.5], [0.10, 0.50, 2.5], [0.10, 0.10, 2.5],
+        [0.10, 0.05, 2.4], [-0.09, 0.90, 2.5], [-0.10, 0.50, 2.5], [-0.10, 0.10, 2.5], [-0.10, 0.05, 2.4]]
+
+
+def walk(frames):
+    """Kinect v1 joints (metres, y up) stepping in place at 30 fps, one step a second per foot."""
+    out = []
+    for f in range(frames):
+        s = math.sin(2 * math.pi * f / 30)
+        lift = [0.1 * max(s, 0), 0.1 * max(-s, 0)]
+        p = [list(q) for q in REST]
+        for side, (knee, ankle, foot) in enumerate([(13, 14, 15), (17, 18, 19)]):
+            p[knee][1] += 0.5 * lift[side]
+            for j in (ankle, foot):
+                p[j][1] += lift[side]
+                p[j][2] -= 0.3 * lift[side]
+        out.append(p)
+    return out
+
+
+def write(target, name, data):
+    d = SEEDS / target
+    d.mkdir(parents=True, exist_ok=True)
+    (d / name).write_bytes(data if isinstance(data, bytes) else data.encode())
+
+
+def csv_seeds():
+    fr = walk(24)
+    head = "Timestamp," + ",".join(f"{j}X,{j}Y,{j}Z" for j in V1)
+    rows = [f"{5000 + f * 1000 / 30:.3f}," + ",".join(f"{v:.4f}" for q in p for v in q) for f, p in enumerate(fr)]
+    write("take_csv", "v1_walk.csv", head + "\n" + "\n".join(rows) + "\n")
+    # States, floor clip plane, seconds clock, a trailing comma and a non-joint column.
+    head2 = ("time," + ",".join(f"{j}_x,{j}_y,{j}_z,{j}_state" for j in V1)
+             + ",FloorClipPlaneX,FloorClipPlaneY,FloorClipPlaneZ,FloorClipPlaneW,Action,")
+    rows2 = []
+    for f, p in enumerate(fr[:12]):
+        cells = [f"{f / 30:.4f}"]
+        for k, q in enumerate(p):
+            st = "Tracked" if (f + k) % 7 else "Inferred"
+            cells += [f"{v:.4f}" for v in q] + [st]
+        cells += ["0", "1", "0", "0.0", "Walk", ""]
+        rows2.append(",".join(cells))
+    write("take_csv", "states_floor.csv", head2 + "\n" + "\n".join(rows2) + "\n")
+    # UCalgary-style continuation headers (`Foot Left X, Y, Z`), lower body only, missing cells.
+    legs = [("Foot Left", 15), ("Ankle Left", 14), ("Knee Left", 13), ("Hip Left", 12), ("Foot Right", 19),
+            ("Ankle Right", 18), ("Knee Right", 17), ("Hip Right", 16), ("Spine Base", 0)]
+    head3 = ",".join(f"{n} X, Y, Z" for n, _ in legs) + ", HipDX"
+    rows3 = []
+    for f, p in enumerate(fr[:12]):
+        cells = []
+        for n, j in legs:
+            cells += ["" if (f == 3 and j == 15) else f"{v:.4f}" for v in p[j]]
+        rows3.append(",".join(cells) + ",0.2")
+    write("take_csv", "ucalgary_style.csv", head3 + "\n" + "\n".join(rows3) + "\n")
+
+
+def text_seeds():
+    fr = walk(16)
+    lines = []
+    for f, p in enumerate(fr):
+        lines.append(" ".join([str(10 + 2 * f - (f == 5))] + [f"{v:.5f}" for q in p for v in q]))
+    write("take_text", "utkinect.txt", "\n".join(lines) + "\n")
+    # Kinect v2 stream: frame, ms, 25 x (state x y z qx qy qz qw); an empty-frame line of 177 zeros.
+    lines = ["0 10 " + " ".join(["0"] * 175)]
+    for f, p in enumerate(fr[:10]):
+        v2 = p + [p[2], p[7], p[7], p[11], p[11]]
+        cells = [str(f + 1), f"{40 + f * 33.3:.1f}"]
+        for k, q in enumerate(v2):
+            st = 2 if (f + k) % 9 else 1
+            cells += [str(st)] + [f"{v:.5f}" for v in q] + ["0", "0", "0", "1"]
+        lines.append(" ".join(cells))
+    write("take_text", "kinect_v2_stream.txt", "\n".join(lines) + "\n")
+
+
+def azure_seeds():
+    fr = walk(12)
+    # Map the v1 skeleton onto the Azure joints by name (mm, y down as the SDK writes it).
+    v1_of = {"PELVIS": 0, "SPINE_NAVEL": 1, "SPINE_CHEST": 1, "NECK": 2, "HEAD": 3, "NOSE": 3, "EYE_LEFT": 3,
+             "EAR_LEFT": 3, "EYE_RIGHT": 3, "EAR_RIGHT": 3, "CLAVICLE_LEFT": 2, "SHOULDER_LEFT": 4,
+             "ELBOW_LEFT": 5, "WRIST_LEFT": 6, "HAND_LEFT": 7, "HANDTIP_LEFT": 7, "THUMB_LEFT": 7,
+             "CLAVICLE_RIGHT": 2, "SHOULDER_RIGHT": 8, "ELBOW_RIGHT": 9, "WRIST_RIGHT": 10, "HAND_RIGHT": 11,
+             "HANDTIP_RIGHT": 11, "THUMB_RIGHT": 11, "HIP_LEFT": 12, "KNEE_LEFT": 13, "ANKLE_LEFT": 14,
+             "FOOT_LEFT": 15, "HIP_RIGHT": 16, "KNEE_RIGHT": 17, "ANKLE_RIGHT": 18, "FOOT_RIGHT": 19}
+    frames = []
+    for f, p in enumerate(fr):
+        jp = [[round(1000 * p[v1_of[n]][0], 1), round(-1000 * p[v1_of[n]][1], 1), round(1000 * p[v1_of[n]][2], 1)]
+              for n in AZURE]
+        bodies = [] if f == 4 else [{"body_id": 1, "joint_positions": jp, "joint_confidence": [2] * 32}]
+        frames.append({"frame_id": f, "timestamp_usec": 1000000 + f * 33333, "num_bodies": len(bodies),
+                       "bodies": bodies})
+    write("take_azure", "azure.json", json.dumps({"joint_names": AZURE, "frames": frames}, separators=(",", ":")))
+    write("take_azure", "azure_no_names.json",
+          json.dumps({"frames": frames[:5]}, separators=(",", ":")))
+
+
+def bvh_excerpt(text, frames):
+    """The hierarchy and the first `frames` frame lines, with a matching Frames: line."""
+    head, motion = text.split("MOTION", 1)
+    lines = motion.strip("\n").splitlines()
+    return head + "MOTION\nFrames: %d\n%s\n%s\n" % (frames, lines[1].strip(), "\n".join(lines[2:2 + frames]))
+
+
+def bvh_seeds():
+    cmu = (ROOT / "data/sample/cmu_02_01_walk.bvh").read_text()
+    write("take_bvh", "cmu_02_01_head.bvh", bvh_excerpt(cmu, 12))
+    # A Bandai-like layout (synthetic): 6 channels on every joint, positions replacing the offsets, cm.
+    joints = [("Hips", None, (0, 93, 0)), ("UpperLeg_L", 0, (9, -5, 0)), ("LowerLeg_L", 1, (0, -42, 0)),
+              ("Foot_L", 2, (0, -40, 0)), ("Toes_L", 3, (0, -5, 12)), ("UpperLeg_R", 0, (-9, -5, 0)),
+              ("LowerLeg_R", 5, (0, -42, 0)), ("Foot_R", 6, (0, -40, 0)), ("Toes_R", 7, (0, -5, 12))]
+    ch = "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
+
+    def emit(i, depth):
+        name, _, off = joints[i]
+        pad = "  " * depth
+        kw = "ROOT" if i == 0 else "JOINT"
+        s = f"{pad}{kw} {name}\n{pad}{{\n{pad}  OFFSET {off[0]} {off[1]} {off[2]}\n{pad}  {ch}\n"
+        kids = [k for k, j in enumerate(joints) if j[1] == i]
+        for k in kids:
+            s += emit(k, depth + 1)
+        if not kids:
+            s += f"{pad}  End Site\n{pad}  {{\n{pad}    OFFSET 0 0 5\n{pad}  }}\n"
+        return s + f"{pad}}}\n"
+
+    order = []
+
+    def walk_order(i):
+        order.append(i)
+        for k, j in enumerate(joints):
+            if j[1] == i:
+                walk_order(k)
+
+    walk_order(0)
+    rows = []
+    for f in range(12):
+        t = 2 * math.pi * f / 30
+        vals = []
+        for i in order:
+            off = joints[i][2]
+            rx = -25 * max(math.sin(t), 0) if i == 1 else (-25 * max(-math.sin(t), 0) if i == 5 else 0)
+            vals += [off[0] + (2 * math.sin(t) if i == 0 else 0), off[1], off[2], 0, round(rx, 3), 0]
+        rows.append(" ".join(f"{v:g}" for v in vals))
+    bvh = "HIERARCHY\n" + emit(0, 0) + "MOTION\nFrames: 12\nFrame Time: 0.0333333\n" + "\n".join(rows) + "\n"
+    write("take_bvh", "six_channels.bvh", bvh)
+
+
+def model_seeds():
+    m = json.loads((ROOT / "models/default.json").read_text())
+    # Keep 6 support vectors and 12 KNN points: the same schema, small enough to mutate quickly.
+    svm = m["svm"]
+    d = svm["dims"]
+    svm["support_vectors"] = svm["support_vectors"][: 6 * d]
+    svm["dual_coef"] = svm["dual_coef"][:3] + svm["dual_coef"][-3:]
+    svm["n_sv"] = 6
+    knn = m["knn"]
+    knn["points"] = knn["points"][: 12 * knn["dims"]]
+    knn["labels"] = knn["labels"][:12]
+    pv = m["provenance"]
+    m["provenance"] = dict(pv, command="footplant train (trimmed for fuzzing)", data=pv["data"][:1], metrics={},
+                           how_measured="")
+    write("model", "small_model.json", json.dumps(m, separators=(",", ":")))
+    no_classifiers = dict(m, knn=None, svm=None, default_method="dual")
+    write("model", "thresholds_only.json", json.dumps(no_classifiers, separators=(",", ":")))
+
+
+if __name__ == "__main__":
+    csv_seeds()
+    text_seeds()
+    azure_seeds()
+    bvh_seeds()
+    model_seeds()
+    for p in sorted(SEEDS.rglob("*")):
+        if p.is_file():
+            print(p.relative_to(HERE), p.stat().st_size)
