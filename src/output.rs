@@ -85,17 +85,68 @@ fn fmt_num(v: f64) -> String {
 /// metres, y up, empty cells for missing joints.
 pub fn positions_csv(take: &Take, original: &[u8], positions: &[Vec3]) -> Result<String> {
     let nj = take.n_joints();
+    if positions.len() != take.positions.len() {
+        return Err(Error::InvalidArgument(format!(
+            "{} positions for a take of {} frames x {nj} joints",
+            positions.len(),
+            take.n_frames()
+        )));
+    }
     if take.format == Format::Csv {
-        let recs = crate::take::csv::records(original)?;
-        let header = &recs[0].1;
-        let (lay, ..) = crate::take::csv::layout(header)?;
+        // Streamed record by record with one reused record: collecting the file as a String per cell first
+        // cost ~3 kB per frame of a Kinect v1 take (docs/reliability.md, long takes). Blank records and
+        // `#` comments are skipped as by the reader, so the f-th data record is the take's frame f.
+        let mut rdr = ::csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .comment(Some(b'#'))
+            .from_reader(original);
+        let syntax = |e: ::csv::Error| {
+            Error::format(
+                crate::error::Location {
+                    line: e.position().map(|p| p.line() as usize),
+                    ..Default::default()
+                },
+                format!("CSV syntax: {e}"),
+            )
+        };
+        let blank = |r: &::csv::ByteRecord| r.iter().all(|f| f.iter().all(u8::is_ascii_whitespace));
+        let mut rec = ::csv::ByteRecord::new();
+        let mut header: Option<Vec<String>> = None;
+        while rdr.read_byte_record(&mut rec).map_err(syntax)? {
+            if !blank(&rec) {
+                header = Some(
+                    rec.iter()
+                        .map(|f| String::from_utf8_lossy(f).into_owned())
+                        .collect(),
+                );
+                break;
+            }
+        }
+        let header = header.ok_or_else(|| {
+            Error::content(Default::default(), "empty file: no header and no frames")
+        })?;
+        let (lay, ..) = crate::take::csv::layout(&header)?;
         let mut w = ::csv::WriterBuilder::new()
             .flexible(true)
-            .from_writer(Vec::new());
+            .from_writer(Vec::with_capacity(original.len() + original.len() / 8));
         let io = |e: ::csv::Error| Error::InvalidArgument(format!("writing CSV: {e}"));
-        w.write_record(header).map_err(io)?;
-        for (f, (_, row)) in recs.iter().skip(1).enumerate() {
-            let mut row = row.clone();
+        w.write_byte_record(&::csv::ByteRecord::from(header.clone()))
+            .map_err(io)?;
+        let mut f = 0usize;
+        let mut row: Vec<Vec<u8>> = Vec::new();
+        while rdr.read_byte_record(&mut rec).map_err(syntax)? {
+            if blank(&rec) {
+                continue;
+            }
+            if f >= take.n_frames() {
+                return Err(Error::InvalidArgument(format!(
+                    "the CSV has more data rows than the take's {} frames",
+                    take.n_frames()
+                )));
+            }
+            row.clear();
+            row.extend(rec.iter().map(<[u8]>::to_vec));
             for (j, cols) in lay.joint_columns.iter().enumerate() {
                 let p = positions[f * nj + j];
                 // A position equal to the input's keeps the input's own text (so rows a caller did not
@@ -107,16 +158,26 @@ pub fn positions_csv(take: &Take, original: &[u8], positions: &[Vec3]) -> Result
                 {
                     let q = take.to_file_space(p);
                     for k in 0..3 {
-                        row[cols[k]] = fmt_num(q[k]);
+                        if let Some(cell) = row.get_mut(cols[k]) {
+                            *cell = fmt_num(q[k]).into_bytes();
+                        }
                     }
                 }
             }
             w.write_record(&row).map_err(io)?;
+            f += 1;
         }
         let bytes = w
             .into_inner()
             .map_err(|e| Error::InvalidArgument(format!("writing CSV: {e}")))?;
-        return Ok(String::from_utf8_lossy(&bytes).into_owned());
+        // The reader checked only the cells it used; a column it ignored may hold other bytes, which are
+        // refused rather than silently replaced.
+        return String::from_utf8(bytes).map_err(|_| {
+            Error::format(
+                Default::default(),
+                "not UTF-8 text in a column that is not a joint (is this a binary file?)",
+            )
+        });
     }
     Ok(named_csv(take, positions))
 }
