@@ -612,6 +612,22 @@ fn malformed_cases() -> Vec<Case> {
         case("zero_frame_time.bvh", bvh.replace("Frame Time: 0.0333333", "Frame Time: 0"), "{take}, line 57: Frame Time must be positive, got 0"),
         case("zero_frames.bvh", format!("{}MOTION\nFrames: 0\nFrame Time: 0.0333333\n", &bvh[..motion]), "{take}, line 56: the BVH has zero frames"),
         case("no_frames_line.bvh", bvh.replace("Frames: 20\n", ""), "{take}, line 56: expected 'Frames: N', found 'Frame Time: 0.0333333'"),
+        case("channel_less_joints.bvh", {
+            // 3000 end sites under a root with one channel: every 2-byte frame line would add 3001 positions
+            // (72 kB), so a small file could ask for gigabytes.
+            let mut s = String::from("HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\nCHANNELS 1 Xrotation\n");
+            s.push_str(&"End Site\n{\nOFFSET 0 0 0\n}\n".repeat(3000));
+            s.push_str("}\nMOTION\nFrames: 5000\nFrame Time: 0.01\n");
+            s.push_str(&"0\n".repeat(5000));
+            s
+        }, "{take}, line 12829: 3001 joints a frame pass 2458048 positions from a 88092-byte file (over 16 a byte); is the skeleton corrupt?"),
+        case("azure_many_joints.json", {
+            let names: Vec<String> = (0..20_000).map(|j| format!("J{j}")).collect();
+            let frames: Vec<serde_json::Value> = (0..500)
+                .map(|f| serde_json::json!({"timestamp_usec": f, "bodies": []}))
+                .collect();
+            serde_json::json!({"joint_names": names, "frames": frames}).to_string()
+        }, "{take}, frame 201: 20000 joints a frame pass 4029504 positions from a 186308-byte file (over 16 a byte); is the skeleton corrupt?"),
         case("not_azure.json", r#"{"frames": 3}"#, "{take}: Azure Kinect JSON: no \"frames\" array at the top level (is this an offline-processor output?)"),
         case("broken.json", r#"{"frames": [{"timestamp_usec": 0, "bodies": [{"body_id": 1, "joint_positions": [[1, 2"#, "{take}, line 1, column 85: broken JSON: EOF while parsing a list"),
         case("azure_empty_frames.json", r#"{"frames": []}"#, "{take}: Azure Kinect JSON: \"frames\" is empty"),

@@ -133,6 +133,7 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
             }
         }
         raw.lines.push(0);
+        super::check_positions(raw.positions.len(), bytes.len(), at(), nj)?;
     }
     if frames.is_empty() {
         return Err(Error::content(

@@ -395,6 +395,7 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
         }
         raw.lines.push(l);
         found += 1;
+        super::check_positions(raw.positions.len(), bytes.len(), Location::line(l), nj)?;
     }
     raw.times = Some((0..n_frames).map(|i| i as f64 * frame_time).collect());
     raw.metadata.insert("bvh_channels".into(), nch.to_string());

@@ -290,6 +290,36 @@ pub const DEFAULT_FPS: f64 = 30.0;
 /// A coordinate beyond this (metres, after unit conversion) is a corrupt value, not a body.
 pub const MAX_ABS_COORD_M: f64 = 1000.0;
 
+/// Joint positions a reader may produce per byte of input, beyond a fixed allowance. Real layouts make well
+/// under one per byte (a CSV cell or BVH value is several bytes, a Kinect v2 line of 202 numbers gives 25), but
+/// a few formats can repeat many joints for almost no bytes: BVH joints without channels (a 2-byte frame line
+/// then yields every joint), Azure frames without the body, Kinect v2 lines without one. This keeps the memory
+/// of a read proportional to the file (24 bytes a position, so at most ~400 bytes per input byte) instead of
+/// letting a small corrupt file ask for gigabytes.
+pub const MAX_POSITIONS_PER_BYTE: usize = 16;
+const POSITIONS_ALLOWANCE: usize = 1 << 20;
+
+/// Refuse to go on reading when `positions` exceed what `input_len` bytes may produce.
+pub(crate) fn check_positions(
+    positions: usize,
+    input_len: usize,
+    at: Location,
+    joints: usize,
+) -> Result<()> {
+    let limit = input_len
+        .saturating_mul(MAX_POSITIONS_PER_BYTE)
+        .saturating_add(POSITIONS_ALLOWANCE);
+    if positions > limit {
+        return Err(Error::format(
+            at,
+            format!(
+                "{joints} joints a frame pass {limit} positions from a {input_len}-byte file (over {MAX_POSITIONS_PER_BYTE} a byte); is the skeleton corrupt?"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 impl Take {
     pub fn n_frames(&self) -> usize {
         self.times.len()

@@ -147,6 +147,7 @@ fn parse_v2(bytes: &[u8]) -> Result<RawTake> {
         }
         times.push(t / 1000.0);
         raw.lines.push(line);
+        super::check_positions(raw.positions.len(), bytes.len(), Location::line(line), 25)?;
     }
     if raw.lines.is_empty() {
         return Err(Error::content(Location::default(), "empty file: no frames"));
