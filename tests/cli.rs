@@ -726,6 +726,70 @@ fn malformed_input_table() {
 }
 
 #[test]
+fn lock_rejects_bad_plants_files() {
+    // `lock --plants` reads a labels file against the take: each bad one is one line naming it, exit 2, no
+    // output.
+    let walk = v1_csv(&walk_frames(24, 0.0, 30));
+    let rows = |f: &dyn Fn(usize) -> String| {
+        let mut s = String::from("frame,left,right\n");
+        for i in 0..24 {
+            s.push_str(&f(i));
+        }
+        s
+    };
+    let cases: [(&str, String, &str); 5] = [
+        ("empty.csv", String::new(), "{p}, line 1: empty labels file"),
+        (
+            "short.csv",
+            "frame,left,right\n0,1,0\n".into(),
+            "{p}: 1 label rows for a take of 24 frames",
+        ),
+        (
+            "no_right.csv",
+            "frame,left\n0,1\n".into(),
+            "{p}, line 1: labels need 'left' and 'right' columns (the detect CSV layout)",
+        ),
+        (
+            "two.csv",
+            rows(&|i| format!("{i},{},0\n", if i == 5 { 2 } else { 1 })),
+            "{p}, line 7: label '2' is not 0 or 1",
+        ),
+        (
+            "newline.csv",
+            rows(&|i| {
+                if i == 3 {
+                    "3,\"1\n0\",0\n".into()
+                } else {
+                    format!("{i},1,0\n")
+                }
+            }),
+            "{p}, line 5: label '1\\n0' is not 0 or 1",
+        ),
+    ];
+    for (name, labels, expect) in cases {
+        let (d, out) = workdir();
+        let take = write(d.path(), "walk.csv", &walk);
+        let plants = write(d.path(), name, labels);
+        let target = out.join("OUT.csv");
+        let o = run([
+            OsStr::new("lock"),
+            take.as_os_str(),
+            OsStr::new("-o"),
+            target.as_os_str(),
+            OsStr::new("--plants"),
+            plants.as_os_str(),
+        ]);
+        let want = format!(
+            "footplant: error: {}",
+            expect.replace("{p}", &plants.display().to_string())
+        );
+        assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
+        assert_eq!(stderr(&o).trim_end(), want, "{name}");
+        assert!(files_in(&out).is_empty(), "{name}: {:?}", files_in(&out));
+    }
+}
+
+#[test]
 fn missing_input_file_is_one_line() {
     let (d, out) = workdir();
     let e = assert_rejected(&d.path().join("absent.csv"), &out, &[], "absent.csv");
