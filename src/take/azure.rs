@@ -20,7 +20,7 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
     let v: Value = serde_json::from_slice(bytes).map_err(|e| {
         Error::format(
             Location::line(e.line()).with_column(e.column().to_string()),
-            format!("broken JSON: {e}"),
+            format!("broken JSON: {}", crate::error::json_message(&e)),
         )
     })?;
     let frames = v.get("frames").and_then(Value::as_array).ok_or_else(|| {
@@ -133,6 +133,7 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
             }
         }
         raw.lines.push(0);
+        super::check_positions(raw.positions.len(), bytes.len(), at(), nj)?;
     }
     if frames.is_empty() {
         return Err(Error::content(

@@ -53,7 +53,7 @@ fn num(tok: &str, line: usize, field: usize) -> Result<f64> {
     tok.parse::<f64>().map_err(|_| {
         Error::format(
             Location::line(line).with_column(format!("field {}", field + 1)),
-            format!("not a number: '{tok}'"),
+            format!("not a number: '{}'", crate::error::shown(tok)),
         )
     })
 }
@@ -147,6 +147,7 @@ fn parse_v2(bytes: &[u8]) -> Result<RawTake> {
         }
         times.push(t / 1000.0);
         raw.lines.push(line);
+        super::check_positions(raw.positions.len(), bytes.len(), Location::line(line), 25)?;
     }
     if raw.lines.is_empty() {
         return Err(Error::content(Location::default(), "empty file: no frames"));
