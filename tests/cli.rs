@@ -648,7 +648,8 @@ fn malformed_cases() -> Vec<Case> {
     v["version"] = serde_json::json!(99);
     for (name, m, expect) in [
         ("model_v99", v.to_string(), "{model}: model file version 99; this footplant (v0.1.0) reads version 1: retrain it with `footplant train`"),
-        ("model_truncated", model[..model.len() / 2].to_string(), "{model}, line 1, column 315285: not a valid model file (corrupt or truncated JSON: EOF while parsing a value)"),
+        // Cut inside its first fields (a fixed prefix, so the position does not move when the model is retrained).
+        ("model_truncated", model[..model.find("\"feature_set\"").map(|i| i + 15).unwrap_or(20)].to_string(), "{model}, line 1, column 55: not a valid model file (corrupt or truncated JSON: EOF while parsing a string)"),
         ("model_other_format", r#"{"format": "something-else", "version": 1}"#.to_string(), "{model}: not a footplant model (format tag Some(\"something-else\"), expected \"footplant-model\")"),
         ("model_empty", String::new(), "{model}, line 1, column 0: not a valid model file (corrupt or truncated JSON: EOF while parsing a value)"),
     ] {
