@@ -1102,6 +1102,7 @@ mod tests {
             up: crate::take::Axis::PosY,
             floor: None,
             metadata: Default::default(),
+            parents: None,
         };
         (take, planted)
     }
