@@ -495,6 +495,7 @@ fn take_from(nf: usize, coords: &[f64], missing: &[bool]) -> Take {
         up: take::Axis::PosY,
         floor: None,
         metadata: Default::default(),
+        parents: None,
     }
 }
 
