@@ -7,7 +7,7 @@
 //! per frame). Any other column is ignored, and so is a joint that lacks one of its three axes (UCalgary's
 //! derived `HipDX`, `ShoulDX`).
 
-use super::{Format, Plane, RawTake, Tracking};
+use super::{fastnum, Format, Plane, RawTake, Tracking};
 use crate::error::{Error, Location, Result};
 use crate::geom;
 
@@ -257,9 +257,232 @@ fn header_width(h: &[String]) -> usize {
         .unwrap_or(0)
 }
 
+/// The columns a data row is read from.
+struct RowColumns<'a> {
+    header: &'a [String],
+    lay: &'a CsvLayout,
+    state_cols: &'a [Option<usize>],
+    floor_cols: Option<[Option<usize>; 4]>,
+    time: Option<(usize, TimeUnit)>,
+    width: usize,
+}
+
+/// What the data rows give, in file order.
+#[derive(Default)]
+struct RowOut {
+    positions: Vec<geom::Vec3>,
+    tracking: Vec<Tracking>,
+    lines: Vec<usize>,
+    times: Vec<f64>,
+    floors: Vec<[f64; 4]>,
+}
+
+impl RowOut {
+    fn with_capacity(rows: usize, nj: usize, timed: bool) -> RowOut {
+        RowOut {
+            positions: Vec::with_capacity(rows * nj),
+            tracking: Vec::with_capacity(rows * nj),
+            lines: Vec::with_capacity(rows),
+            times: Vec::with_capacity(if timed { rows } else { 0 }),
+            floors: Vec::new(),
+        }
+    }
+    fn append(&mut self, mut o: RowOut) {
+        self.positions.append(&mut o.positions);
+        self.tracking.append(&mut o.tracking);
+        self.lines.append(&mut o.lines);
+        self.times.append(&mut o.times);
+        self.floors.append(&mut o.floors);
+    }
+}
+
+/// One data row, however it was split (`get(c)`: field c's bytes, None past the end): blank rows are skipped,
+/// ragged ones refused, the joint, state, time and floor cells parsed in that order (the first bad one is the
+/// error reported).
+fn push_row<'r>(
+    cols: &RowColumns,
+    n_fields: usize,
+    get: impl Fn(usize) -> Option<&'r [u8]>,
+    line: usize,
+    out: &mut RowOut,
+) -> Result<()> {
+    let ws = |c: usize| get(c).unwrap_or(b"").iter().all(u8::is_ascii_whitespace);
+    // Fields up to the last one that is not blank (a trailing comma gives an empty last field).
+    let used = (0..n_fields).rposition(|c| !ws(c)).map(|i| i + 1).unwrap_or(0);
+    if used == 0 {
+        return Ok(());
+    }
+    if used != cols.width {
+        return Err(Error::format(
+            Location::line(line),
+            format!("ragged row: {used} fields where the header has {}", cols.width),
+        ));
+    }
+    let header = cols.header;
+    let cell = |c: usize| -> Result<&str> {
+        std::str::from_utf8(get(c).unwrap_or(b"")).map_err(|_| {
+            Error::format(
+                Location::line(line),
+                "not UTF-8 text (is this a binary file?)",
+            )
+        })
+    };
+    let num = |c: usize| -> Result<f64> {
+        // Plain decimals straight from the bytes; anything else (and every error) through parse_cell.
+        if let Some(v) = fastnum::parse_f64(get(c).unwrap_or(b"")) {
+            return Ok(v);
+        }
+        let t = cell(c)?;
+        parse_cell(t).ok_or_else(|| {
+            Error::format(
+                Location::line(line).with_column(header[c].trim().to_string()),
+                format!("not a number: '{}'", t.trim()),
+            )
+        })
+    };
+    for (j, xyz) in cols.lay.joint_columns.iter().enumerate() {
+        let p = [num(xyz[0])?, num(xyz[1])?, num(xyz[2])?];
+        out.positions.push(p);
+        let st = match cols.state_cols[j] {
+            Some(c) => parse_state(cell(c)?).ok_or_else(|| {
+                Error::format(
+                    Location::line(line).with_column(header[c].trim().to_string()),
+                    format!(
+                        "not a tracking state: '{}' (use 0/1/2 or NotTracked/Inferred/Tracked)",
+                        cell(c).unwrap_or("").trim()
+                    ),
+                )
+            })?,
+            None => Tracking::Tracked,
+        };
+        out.tracking.push(st);
+    }
+    if let Some((c, u)) = cols.time {
+        let t = num(c)?;
+        if !t.is_finite() {
+            return Err(Error::BadValue {
+                at: Location::line(line).with_column(header[c].trim().to_string()),
+                message: "time is empty or not finite".into(),
+            });
+        }
+        out.times.push(if u == TimeUnit::Ms { t / 1000.0 } else { t });
+    }
+    if let Some(f) = cols.floor_cols {
+        let v = [
+            num(f[0].unwrap_or(0))?,
+            num(f[1].unwrap_or(0))?,
+            num(f[2].unwrap_or(0))?,
+            num(f[3].unwrap_or(0))?,
+        ];
+        out.floors.push(v);
+    }
+    out.lines.push(line);
+    Ok(())
+}
+
+/// Data rows from which a file is read on two threads (about 1 MB of a 20-joint Kinect CSV; below that a
+/// thread costs more than it saves).
+const PARALLEL_ROWS: usize = 2000;
+
+/// Where `fastnum::read_row` puts each column's number: joints' x, y, z in slots 0..3 nj, then the state
+/// columns (one per joint that has one, in joint order), the time, the four floor-plane values. None when
+/// two uses share a column (not a layout `layout` builds, but then only the general code is used).
+struct FastPlan {
+    slot_of: Option<Vec<Option<u32>>>,
+    slots: usize,
+}
+
+impl FastPlan {
+    fn new(cols: &RowColumns, nj: usize, width: usize) -> FastPlan {
+        let mut slot_of: Vec<Option<u32>> = vec![None; width];
+        let mut next = 0u32;
+        let mut ok = true;
+        let mut put = |c: usize, slot_of: &mut Vec<Option<u32>>| {
+            match slot_of.get_mut(c) {
+                Some(s @ None) => *s = Some(next),
+                _ => ok = false,
+            }
+            next += 1;
+        };
+        for xyz in &cols.lay.joint_columns {
+            for &c in xyz {
+                put(c, &mut slot_of);
+            }
+        }
+        for c in cols.state_cols.iter().flatten() {
+            put(*c, &mut slot_of);
+        }
+        if let Some((c, _)) = cols.time {
+            put(c, &mut slot_of);
+        }
+        if let Some(f) = cols.floor_cols {
+            for c in f.iter().flatten() {
+                put(*c, &mut slot_of);
+            }
+        }
+        debug_assert!(next as usize >= 3 * nj);
+        FastPlan {
+            slots: next as usize,
+            slot_of: ok.then_some(slot_of),
+        }
+    }
+}
+
+/// The values `fastnum::read_row` read, pushed as push_row pushes them. False (nothing pushed) where push_row
+/// would see something to refuse: an empty state or time cell; the caller then runs push_row on the row.
+fn push_fast(cols: &RowColumns, vals: &[f64], nj: usize, line: usize, out: &mut RowOut) -> bool {
+    let mut k = 3 * nj;
+    let states = k;
+    for _ in cols.state_cols.iter().flatten() {
+        if vals[k].is_nan() {
+            return false;
+        }
+        k += 1;
+    }
+    let time = cols.time.map(|(_, u)| {
+        let t = vals[k];
+        k += 1;
+        (t, u)
+    });
+    if time.is_some_and(|(t, _)| !t.is_finite()) {
+        return false;
+    }
+    let mut s = states;
+    for (j, xyz) in vals[..3 * nj].chunks_exact(3).enumerate() {
+        out.positions.push([xyz[0], xyz[1], xyz[2]]);
+        out.tracking.push(match cols.state_cols[j] {
+            // parse_state of a number: 0 missing, 1 inferred, anything else tracked.
+            Some(_) => {
+                let v = vals[s];
+                s += 1;
+                match v as i64 {
+                    0 => Tracking::Missing,
+                    1 => Tracking::Inferred,
+                    _ => Tracking::Tracked,
+                }
+            }
+            None => Tracking::Tracked,
+        });
+    }
+    if let Some((t, u)) = time {
+        out.times.push(if u == TimeUnit::Ms { t / 1000.0 } else { t });
+    }
+    if cols.floor_cols.is_some() {
+        out.floors.push([vals[k], vals[k + 1], vals[k + 2], vals[k + 3]]);
+    }
+    out.lines.push(line);
+    true
+}
+
 pub fn parse(bytes: &[u8]) -> Result<RawTake> {
-    // Streamed with one reused record: a take has ~10^6 cells, and a String per cell was half of `detect`'s
-    // time on an 11,000-frame take (docs/benchmark.md).
+    parse_rows(bytes, true)
+}
+
+/// `fast`: split unquoted rows with `fastnum::Records` (false only in tests, which check both give the same).
+fn parse_rows(bytes: &[u8], fast: bool) -> Result<RawTake> {
+    // The header through the csv crate; the rows through `fastnum::Records` when the file has no quotes (else
+    // the crate, with one reused record): a take has ~10^6 cells, and the crate's state machine and `str`
+    // parsing were a third of `detect`'s instructions on an 11,000-frame take (docs/benchmarks.md).
     let mut rdr = ::csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
@@ -325,83 +548,104 @@ pub fn parse(bytes: &[u8]) -> Result<RawTake> {
     }
     let nj = lay.joint_names.len();
     let mut raw = RawTake::new(Format::Csv, lay.joint_names.clone());
-    let mut times = Vec::new();
-    let mut floors: Vec<[f64; 4]> = Vec::new();
     let width = header_width(header);
-    loop {
-        if !rdr.read_byte_record(&mut rec).map_err(syntax)? {
-            break;
+    let cols = RowColumns {
+        header,
+        lay: &lay,
+        state_cols: &state_cols,
+        floor_cols: floor_cols.iter().all(Option::is_some).then_some(floor_cols),
+        time: lay.time_column.zip(tunit),
+        width,
+    };
+    // The rest of the file after the header: reserve for every line it could hold (growing the vectors was a
+    // tenth of the reader's instructions, docs/benchmarks.md). Every data row has `width` fields, so at least
+    // width - 1 commas and a terminator: the bound keeps a file of bare newlines from reserving more than a
+    // few times its own size.
+    let rest_at = (rdr.position().byte() as usize).min(bytes.len());
+    let rest = &bytes[rest_at..];
+    let rows = (memchr::memchr_iter(b'\n', rest).count() + 1).min(rest.len() / width.max(1) + 1);
+    let timed = cols.time.is_some();
+    let mut out = RowOut::with_capacity(rows, nj, timed);
+    if fast && memchr::memchr(b'"', rest).is_none() {
+        // No quotes: the records are split directly, as the csv crate would split them (fastnum::Records), and
+        // a row whose cells are all plain decimals is read in one pass over its bytes (fastnum::read_row);
+        // any other row goes through push_row, the general code, with its checks and messages.
+        let plan = FastPlan::new(&cols, nj, width);
+        let mut recs = fastnum::Records::new(bytes, rest_at, rdr.position().line() as usize);
+        let mut ranges: Vec<(usize, usize, usize)> = Vec::with_capacity(rows);
+        while let Some(r) = recs.next_range() {
+            ranges.push(r);
         }
-        if blank(&rec) {
-            continue;
-        }
-        let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
-        let used = rec
-            .iter()
-            .rposition(|f| !f.iter().all(u8::is_ascii_whitespace))
-            .map(|i| i + 1)
-            .unwrap_or(0);
-        if used != width {
-            return Err(Error::format(
-                Location::line(line),
-                format!("ragged row: {used} fields where the header has {width}"),
-            ));
-        }
-        let cell = |c: usize| -> Result<&str> {
-            std::str::from_utf8(rec.get(c).unwrap_or(b"")).map_err(|_| {
-                Error::format(
-                    Location::line(line),
-                    "not UTF-8 text (is this a binary file?)",
-                )
-            })
-        };
-        let num = |c: usize| -> Result<f64> {
-            let t = cell(c)?;
-            parse_cell(t).ok_or_else(|| {
-                Error::format(
-                    Location::line(line).with_column(header[c].trim().to_string()),
-                    format!("not a number: '{}'", t.trim()),
-                )
-            })
-        };
-        for (j, cols) in lay.joint_columns.iter().enumerate() {
-            let p = [num(cols[0])?, num(cols[1])?, num(cols[2])?];
-            raw.positions.push(p);
-            let st = match state_cols[j] {
-                Some(c) => parse_state(cell(c)?).ok_or_else(|| {
-                    Error::format(
-                        Location::line(line).with_column(header[c].trim().to_string()),
-                        format!(
-                            "not a tracking state: '{}' (use 0/1/2 or NotTracked/Inferred/Tracked)",
-                            cell(c).unwrap_or("").trim()
-                        ),
-                    )
-                })?,
-                None => Tracking::Tracked,
-            };
-            raw.tracking.push(st);
-        }
-        if let (Some(c), Some(u)) = (lay.time_column, tunit) {
-            let t = num(c)?;
-            if !t.is_finite() {
-                return Err(Error::BadValue {
-                    at: Location::line(line).with_column(header[c].trim().to_string()),
-                    message: "time is empty or not finite".into(),
-                });
+        let read = |ranges: &[(usize, usize, usize)], out: &mut RowOut| -> Result<()> {
+            let mut vals = vec![0.0; plan.slots];
+            let mut bounds: Vec<(usize, usize)> = Vec::with_capacity(width + 4);
+            for &(line, a, b) in ranges {
+                if let Some(plan) = &plan.slot_of {
+                    if fastnum::read_row(bytes, a, b, plan, width, &mut vals)
+                        && push_fast(&cols, &vals, nj, line, out)
+                    {
+                        continue;
+                    }
+                }
+                let rec = &bytes[a..b];
+                bounds.clear();
+                let mut start = 0;
+                for k in memchr::memchr_iter(b',', rec) {
+                    bounds.push((start, k));
+                    start = k + 1;
+                }
+                bounds.push((start, rec.len()));
+                let get = |c: usize| bounds.get(c).map(|&(a, b)| &rec[a..b]);
+                push_row(&cols, bounds.len(), get, line, out)?;
             }
-            times.push(if u == TimeUnit::Ms { t / 1000.0 } else { t });
+            Ok(())
+        };
+        // Rows are independent: a long file's second half is read on a second thread, into its own vectors
+        // appended after the first half's. The first error in file order is the one reported, as when reading
+        // in one go (the first half's if it has one).
+        if ranges.len() >= PARALLEL_ROWS {
+            let (first, second) = ranges.split_at(ranges.len() / 2);
+            let (a, b) = std::thread::scope(|sc| {
+                let h = sc.spawn(|| {
+                    let mut o = RowOut::with_capacity(second.len(), nj, timed);
+                    read(second, &mut o).map(|_| o)
+                });
+                let a = read(first, &mut out);
+                (a, h.join())
+            });
+            a?;
+            // A panic on the helper would be a bug; read its half here instead.
+            let rest = match b {
+                Ok(r) => r?,
+                Err(_) => {
+                    let mut o = RowOut::with_capacity(second.len(), nj, timed);
+                    read(second, &mut o)?;
+                    o
+                }
+            };
+            out.append(rest);
+        } else {
+            read(&ranges, &mut out)?;
         }
-        if floor_cols.iter().all(Option::is_some) {
-            let v = [
-                num(floor_cols[0].unwrap_or(0))?,
-                num(floor_cols[1].unwrap_or(0))?,
-                num(floor_cols[2].unwrap_or(0))?,
-                num(floor_cols[3].unwrap_or(0))?,
-            ];
-            floors.push(v);
+    } else {
+        loop {
+            if !rdr.read_byte_record(&mut rec).map_err(syntax)? {
+                break;
+            }
+            let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+            push_row(&cols, rec.len(), |c| rec.get(c), line, &mut out)?;
         }
-        raw.lines.push(line);
     }
+    let RowOut {
+        positions,
+        tracking,
+        lines,
+        times,
+        floors,
+    } = out;
+    raw.positions = positions;
+    raw.tracking = tracking;
+    raw.lines = lines;
     debug_assert_eq!(raw.positions.len(), raw.lines.len() * nj);
     if raw.lines.is_empty() {
         return Err(Error::content(
@@ -508,6 +752,119 @@ mod tests {
             .to_string()
             .contains("header only"));
         assert!(parse(b"").unwrap_err().to_string().contains("empty file"));
+    }
+
+    /// Everything `parse` produces, for comparing the fast row loop with the csv crate's.
+    fn summary(r: Result<RawTake>) -> String {
+        match r {
+            Err(e) => format!("error: {e}"),
+            Ok(raw) => {
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                format!(
+                    "{:?} {:?} {:?} {:?} {:?} {:?} {:?}",
+                    raw.joint_names,
+                    raw.positions.iter().map(|p| bits(p)).collect::<Vec<_>>(),
+                    raw.tracking,
+                    raw.lines,
+                    raw.times.as_deref().map(bits),
+                    raw.floor.map(|f| (bits(&f.normal), f.d.to_bits())),
+                    raw.metadata
+                )
+            }
+        }
+    }
+
+    fn check_same(bytes: &[u8]) {
+        let (fast, slow) = (summary(parse_rows(bytes, true)), summary(parse_rows(bytes, false)));
+        assert!(
+            fast == slow,
+            "{:?}\nfast: {fast}\nslow: {slow}",
+            String::from_utf8_lossy(&bytes[..bytes.len().min(300)])
+        );
+    }
+
+    #[test]
+    fn fast_rows_read_like_the_csv_crate() {
+        let cases: &[&[u8]] = &[
+            b"time,AX,AY,AZ\n0,1,2,3\n0.5,,nan,1\n",
+            b"time,AX,AY,AZ\r\n0,1,2,3\r\n\r\n0.5,1,2,1\r\n",
+            b"time,AX,AY,AZ\r0,1,2,3\r0.5,1,2,1",
+            b"# comment\ntime,AX,AY,AZ\n#x\n0,1,2,3\n  \n , , \n0.5,1e-3,-2,+1\n",
+            b"time,AX,AY,AZ,\n0,1,2,3,\n0.5,4,5,6,\n",
+            b"time,AX,AY,AZ\n0,1,2,3\n0.5,1,abc,1\n",
+            b"time,AX,AY,AZ\n0,1,2\n",
+            b"time,AX,AY,AZ\n0,1,2,3,4\n",
+            b"time,AX,AY,AZ\n0,1,2,\xff\n",
+            b"time,AX,AY,AZ\n,1,2,3\n",
+            b"time,AX,AY,AZ\n0, inf ,2,3\n1, 1.5 ,\t2\t,3\n",
+            b"time,AX,AY,AZ\n0,12345678901234567890.5,2,3\n",
+            b"Timestamp,AX,AY,AZ,AState\n0,1,2,3,2\n10,1,2,3,Inferred\n20,1,2,3,x\n",
+            b"Timestamp,AX,AY,AZ,AState\n0,1,2,3,2\n10,1,2,3,1\n20,1,2,3,0\n30,1,2,3, 3 \n",
+            b"FloorClipPlaneX,FloorClipPlaneY,FloorClipPlaneZ,FloorClipPlaneW,AX,AY,AZ\n0,1,0,0.8,1,1,1\n0,1,0,0.8,1,1,1\n",
+            b"time,AX,AY,AZ\n",
+            b"time,AX,AY,AZ\n\n\n",
+            b"time,AX,AY,AZ\n0,1,2,3\n#\n#",
+        ];
+        for c in cases {
+            check_same(c);
+        }
+        // Random rows over the bytes that matter to splitting and number parsing.
+        let mut state = 0x853C49E6748FEA9Bu64;
+        let alphabet = b"0123456789012345678901234567890123456789,,,,,,,..--+eE \t\r\n\n#xn";
+        for _ in 0..3000 {
+            let mut data = b"time,AX,AY,AZ,AState\n".to_vec();
+            let len = 10 + (state % 300) as usize;
+            for _ in 0..len {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                data.push(alphabet[(state >> 33) as usize % alphabet.len()]);
+            }
+            check_same(&data);
+        }
+        // Long enough to be read on two threads: clean, with an error in the second half only, and with errors
+        // in both halves (the first one is reported).
+        let long = |bad: &[usize]| {
+            let mut d = b"Timestamp,AX,AY,AZ,AState,BX,BY,BZ\r\n".to_vec();
+            for i in 0..(3 * PARALLEL_ROWS) {
+                let row = if bad.contains(&i) {
+                    format!("{},1,x,3,2,4,5,6\r\n", 33 * i)
+                } else {
+                    format!("{},{}.25,-0.{i:06},3e-2,{},, 5 ,6\r\n", 33 * i, i % 7, i % 3)
+                };
+                d.extend_from_slice(row.as_bytes());
+                if i % 1000 == 7 {
+                    d.extend_from_slice(b"# note\r\n\r\n");
+                }
+            }
+            d
+        };
+        for bad in [&[][..], &[2 * PARALLEL_ROWS][..], &[100, 2 * PARALLEL_ROWS][..]] {
+            check_same(&long(bad));
+        }
+        // Every real CSV take in the shared data folder, when present.
+        let root = std::path::Path::new("../shared/data");
+        let mut stack = vec![root.to_path_buf()];
+        let mut n = 0;
+        while let Some(d) = stack.pop() {
+            let Ok(rd) = std::fs::read_dir(&d) else {
+                continue;
+            };
+            for e in rd.flatten() {
+                let p = e.path();
+                if p.is_dir() {
+                    stack.push(p);
+                } else if p.extension().is_some_and(|x| x.eq_ignore_ascii_case("csv")) {
+                    if let Ok(b) = std::fs::read(&p) {
+                        check_same(&b);
+                        n += 1;
+                    }
+                }
+            }
+        }
+        if n == 0 {
+            eprintln!("no CSV files under {}: real-data comparison skipped", root.display());
+        }
     }
 
     #[test]

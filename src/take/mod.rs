@@ -11,6 +11,7 @@
 pub mod azure;
 pub mod bvh;
 pub mod csv;
+mod fastnum;
 pub mod joints;
 pub mod text;
 
