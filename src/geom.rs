@@ -102,23 +102,42 @@ pub fn mad_sigma(v: &[f64]) -> Option<f64> {
     median(&mut dev).map(|d| d * 1.4826)
 }
 
+/// Constants of [`exp_neg`], shared with the explicit AVX2 copy in `svm.rs`, which must compute the same bits.
+pub(crate) mod expf {
+    /// 1.5 * 2^23: adding it rounds to an integer.
+    pub const MAGIC: f32 = 12_582_912.0;
+    pub const LOW: f32 = -87.0;
+    /// ln 2 split in two (Cody-Waite): n ln 2 = n C1 + n C2 with C1 exact in few bits.
+    pub const C1: f32 = 0.693_359_4;
+    pub const C2: f32 = -2.121_944_4e-4;
+    /// The polynomial, highest degree first.
+    pub const P: [f32; 6] = [
+        1.987_569_1e-4,
+        1.398_199_9e-3,
+        8.333_452e-3,
+        4.166_579_6e-2,
+        0.166_666_65,
+        0.5,
+    ];
+}
+
 /// `exp(x)` for `x <= 0` in f32, branch-free so that loops over it vectorise: Cephes' `expf` (range reduction
 /// `x = n ln 2 + r`, |r| <= ln 2 / 2, degree-6 polynomial, about 2 ulp), clamped below at -87 (result ~1e-38).
 #[inline(always)]
 pub fn exp_neg(x: f32) -> f32 {
-    const MAGIC: f32 = 12_582_912.0; // 1.5 * 2^23: adding it rounds to an integer
-    let x = if x < -87.0 { -87.0 } else { x };
+    use expf::*;
+    let x = if x < LOW { LOW } else { x };
     let x = if x > 0.0 { 0.0 } else { x };
     let t = x * std::f32::consts::LOG2_E + MAGIC;
     let n = t - MAGIC;
     let ni = (t.to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32);
-    let r = x - n * 0.693_359_4 - n * -2.121_944_4e-4;
-    let mut p = 1.987_569_1e-4f32;
-    p = p * r + 1.398_199_9e-3;
-    p = p * r + 8.333_452e-3;
-    p = p * r + 4.166_579_6e-2;
-    p = p * r + 0.166_666_65;
-    p = p * r + 0.5;
+    let r = x - n * C1 - n * C2;
+    let mut p = P[0];
+    p = p * r + P[1];
+    p = p * r + P[2];
+    p = p * r + P[3];
+    p = p * r + P[4];
+    p = p * r + P[5];
     let e = p * r * r + r + 1.0;
     e * f32::from_bits((ni.wrapping_add(127) as u32) << 23)
 }

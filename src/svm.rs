@@ -507,10 +507,83 @@ impl SvmModel {
         self.decision_block_impl(xq, rows, out)
     }
 
+    /// [`SvmModel::decision_block_impl`] written out in AVX2 intrinsics, four queries at a time: the same
+    /// operations in the same order on each lane (separate multiplies and adds, as the compiler emits for the
+    /// generic loop: Rust never fuses them into FMAs), so the same bits (test `avx2_kernel_is_bit_identical`),
+    /// in about half the instructions of the compiler's own vectorisation of that loop (docs/benchmarks.md).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     unsafe fn decision_block_avx2(&self, xq: &[f32], rows: usize, out: &mut [f64]) {
-        self.decision_block_impl(xq, rows, out)
+        use std::arch::x86_64::*;
+        let d = self.dims();
+        let mp = self.coef32.len();
+        // Every access below is within these bounds; any other shape (never built by `from_file`) takes the
+        // generic loop.
+        if rows == 0
+            || rows > QUERY_BLOCK
+            || xq.len() < rows * d
+            || out.len() < rows
+            || !mp.is_multiple_of(LANES)
+            || self.sv_t.len() < d * mp
+            || self.sv_norm.len() < mp
+        {
+            return self.decision_block_impl(xq, rows, out);
+        }
+        let mut qn = [0f32; QUERY_BLOCK];
+        for r in 0..rows {
+            qn[r] = xq[r * d..(r + 1) * d].iter().map(|v| v * v).sum();
+        }
+        let neg_g = _mm256_set1_ps(-(self.file.gamma as f32));
+        let two = _mm256_set1_ps(2.0);
+        let zero = _mm256_setzero_ps();
+        let (sv, sn_all, co_all) = (
+            self.sv_t.as_ptr(),
+            self.sv_norm.as_ptr(),
+            self.coef32.as_ptr(),
+        );
+        let mut h = [0f64; QUERY_BLOCK];
+        let mut c0 = 0;
+        while c0 < mp {
+            let c1 = (c0 + SV_CHUNK).min(mp);
+            for r in (0..rows).step_by(4) {
+                // A short last group repeats its last row (computed, not added twice).
+                let rr = [r, r + 1, r + 2, r + 3].map(|k| k.min(rows - 1));
+                let x = rr.map(|k| xq[k * d..(k + 1) * d].as_ptr());
+                let q = rr.map(|k| _mm256_set1_ps(qn[k]));
+                let mut s = [zero; 4];
+                for j in (c0..c1).step_by(LANES) {
+                    let mut a = [zero; 4];
+                    for f in 0..d {
+                        // SAFETY: f * mp + j + LANES <= d * mp <= sv_t.len() (j + LANES <= mp), and
+                        // f < d for the query rows of length d.
+                        let col = _mm256_loadu_ps(sv.add(f * mp + j));
+                        for k in 0..4 {
+                            let v = _mm256_set1_ps(*x[k].add(f));
+                            a[k] = _mm256_add_ps(a[k], _mm256_mul_ps(v, col));
+                        }
+                    }
+                    // SAFETY: j + LANES <= mp <= sv_norm.len() == coef32.len().
+                    let sn = _mm256_loadu_ps(sn_all.add(j));
+                    let co = _mm256_loadu_ps(co_all.add(j));
+                    for k in 0..4 {
+                        let dd = _mm256_sub_ps(_mm256_add_ps(q[k], sn), _mm256_mul_ps(two, a[k]));
+                        let dd = _mm256_max_ps(dd, zero); // dd > 0 ? dd : 0
+                        s[k] = _mm256_add_ps(s[k], _mm256_mul_ps(co, exp_neg_avx2(_mm256_mul_ps(neg_g, dd))));
+                    }
+                }
+                for k in 0..4 {
+                    if k == 0 || rr[k] != rr[k - 1] {
+                        let mut lanes = [0f32; LANES];
+                        _mm256_storeu_ps(lanes.as_mut_ptr(), s[k]);
+                        h[rr[k]] += lanes.iter().sum::<f32>() as f64;
+                    }
+                }
+            }
+            c0 = c1;
+        }
+        for r in 0..rows {
+            out[r] = h[r] + self.file.bias;
+        }
     }
 
     #[inline(always)]
@@ -569,6 +642,32 @@ impl SvmModel {
             out[r] = h[r] + self.file.bias;
         }
     }
+}
+
+/// `geom::exp_neg` on eight lanes: the same operations in the same order (see `SvmModel::decision_block_avx2`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn exp_neg_avx2(x: std::arch::x86_64::__m256) -> std::arch::x86_64::__m256 {
+    use crate::geom::expf;
+    use std::arch::x86_64::*;
+    let x = _mm256_max_ps(_mm256_set1_ps(expf::LOW), x); // LOW > x ? LOW : x
+    let x = _mm256_min_ps(_mm256_setzero_ps(), x); // 0 < x ? 0 : x
+    let magic = _mm256_set1_ps(expf::MAGIC);
+    let t = _mm256_add_ps(_mm256_mul_ps(x, _mm256_set1_ps(std::f32::consts::LOG2_E)), magic);
+    let n = _mm256_sub_ps(t, magic);
+    let ni = _mm256_sub_epi32(_mm256_castps_si256(t), _mm256_set1_epi32(expf::MAGIC.to_bits() as i32));
+    let r = _mm256_sub_ps(
+        _mm256_sub_ps(x, _mm256_mul_ps(n, _mm256_set1_ps(expf::C1))),
+        _mm256_mul_ps(n, _mm256_set1_ps(expf::C2)),
+    );
+    let mut p = _mm256_set1_ps(expf::P[0]);
+    for c in &expf::P[1..] {
+        p = _mm256_add_ps(_mm256_mul_ps(p, r), _mm256_set1_ps(*c));
+    }
+    let e = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_mul_ps(p, r), r), r), _mm256_set1_ps(1.0));
+    let scale = _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_add_epi32(ni, _mm256_set1_epi32(127)), 23));
+    _mm256_mul_ps(e, scale)
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -1373,6 +1472,52 @@ mod tests {
             "worst relative difference {worst:e}"
         );
         eprintln!("real CMU features ({k}): {nsv} SVs, {} queries, worst |diff| / (1 + |h|) = {worst:.2e}", qi.len());
+    }
+
+    /// The explicit AVX2 kernel must give the generic loop's bits exactly (detection output is compared byte
+    /// for byte across versions): random models of 1..600 support vectors (so partial chunks and padding), 1..64
+    /// query rows (partial groups of four), 1..24 features, wide and narrow gamma.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_kernel_is_bit_identical() {
+        if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
+            eprintln!("no AVX2 + FMA on this CPU: the AVX2 kernel is not used here");
+            return;
+        }
+        let mut rng = testdata::Rng::new(99);
+        for case in 0..60 {
+            let d = 1 + case % 24;
+            let n_sv = 1 + (rng.next_u64() % 600) as usize;
+            let file = SvmModelFile {
+                format_version: SVM_FORMAT_VERSION,
+                decision: DECISION_DOC.into(),
+                features: (0..d).map(|i| format!("f{i}")).collect(),
+                scaler: Scaler {
+                    mean: vec![0.0; d],
+                    std: vec![1.0; d],
+                },
+                nu: 0.1,
+                gamma: [0.01, 0.1, 1.0, 30.0][case % 4],
+                n_sv,
+                dims: d,
+                support_vectors: (0..n_sv * d).map(|_| rng.normal() as f32).collect(),
+                dual_coef: (0..n_sv).map(|_| rng.normal()).collect(),
+                bias: rng.normal(),
+                platt_a: -1.0,
+                platt_b: 0.0,
+            };
+            let m = SvmModel::from_file(file).unwrap();
+            for rows in [1, 2, 3, 4, 5, 7, 33, 64] {
+                let xq: Vec<f32> = (0..rows * d).map(|_| (1.5 * rng.normal()) as f32).collect();
+                let (mut a, mut b) = (vec![0.0; rows], vec![0.0; rows]);
+                m.decision_block_impl(&xq, rows, &mut a);
+                // SAFETY: AVX2 and FMA checked above.
+                unsafe { m.decision_block_avx2(&xq, rows, &mut b) };
+                for (x, y) in a.iter().zip(&b) {
+                    assert_eq!(x.to_bits(), y.to_bits(), "case {case}, {rows} rows: {x} vs {y}");
+                }
+            }
+        }
     }
 
     #[test]
