@@ -175,22 +175,31 @@ pub fn denoise_joints(s: &Samples, settings: &FilterSettings, only: Option<&[usi
     let present =
         |i: usize, j: usize| s.state(i, j) != Tracking::Missing && geom::is_present(s.pos(i, j));
 
-    // sigma_d per joint, and the paper's per-frame sigma_t (shared by all joints).
-    let (sigma_d, sigma_n): (Vec<f64>, Vec<f64>) = match settings.kind {
+    let joints: Vec<usize> = match only {
+        Some(js) => js.iter().copied().filter(|j| *j < nj).collect(),
+        None => (0..nj).collect(),
+    };
+
+    // sigma_d per joint, and the paper's per-frame sigma_t (shared by all joints). The robust mode's per-joint
+    // noise (a median and a MAD of every second difference, the filter's costliest statistic) is computed in
+    // `filter_joint`, so on long takes it runs on the two threads with the joints it is for.
+    let paper_sigma: Option<f64> = match settings.kind {
         FilterKind::AbfPaper => {
             let sn = (0..nj)
                 .filter_map(|j| whole_take_std(s, j))
                 .filter(|v| *v > 0.0)
                 .fold(f64::INFINITY, f64::min);
-            let sn = if sn.is_finite() { sn } else { 1e-3 };
-            (vec![2.0 * sn; nj], vec![sn; nj])
+            Some(if sn.is_finite() { sn } else { 1e-3 })
         }
-        _ => {
-            let sn: Vec<f64> = (0..nj)
-                .map(|j| noise_sigma(s, j).unwrap_or(0.01).max(0.001))
-                .collect();
-            (sn.iter().map(|v| 2.0 * v).collect(), sn)
-        }
+        _ => None,
+    };
+    // (sigma_d, sigma_n) of joint j.
+    let sigmas = |j: usize| -> (f64, f64) {
+        let sn = match paper_sigma {
+            Some(sn) => sn,
+            None => noise_sigma(s, j).unwrap_or(0.01).max(0.001),
+        };
+        (2.0 * sn, sn)
     };
 
     // U(i,j,r) for r = 1..R; NaN where a boundary sample is absent on both sides.
@@ -259,22 +268,57 @@ pub fn denoise_joints(s: &Samples, settings: &FilterSettings, only: Option<&[usi
         }
     }
 
-    // One joint's filtered trajectory.
+    // One joint's filtered trajectory: the arithmetic of `bilateral` and of `similarity` above, operation for
+    // operation (test `restructured_filter_is_bit_identical` holds it to the old loop, bit for bit), laid out
+    // for speed: the joint's samples, presence and weights gathered once, each neighbour's offset and squared
+    // distance computed once for both the similarity and the bilateral weight, and the Gaussians'
+    // denominators once per joint or sample. Half the instructions of the loop it replaced.
     let filter_joint = |j: usize| -> Vec<Vec3> {
-        let mut col: Vec<Vec3> = (0..n).map(|i| s.pos(i, j)).collect();
-        let mut nb: Vec<(f64, Vec3, f64)> = Vec::with_capacity(2 * r + 1);
+        let col: Vec<Vec3> = (0..n).map(|i| s.pos(i, j)).collect();
+        let pres: Vec<bool> = (0..n).map(|i| present(i, j)).collect();
+        let wts: Vec<f64> = (0..n)
+            .map(|i| weight(s.state(i, j), settings.inferred_weight))
+            .collect();
+        let mut out = col.clone();
+        let (sigma_d, sigma_n) = sigmas(j);
+        let den_d = 2.0 * sigma_d * sigma_d;
+        let su = 2.0 * sigma_n;
+        let den_u = 2.0 * su * su;
+        let mut off = vec![[0.0; 3]; 2 * r + 1];
+        let mut dd = vec![0.0; 2 * r + 1];
         for i in 0..n {
-            if !present(i, j) {
+            if !pres[i] {
                 continue;
+            }
+            let c = col[i];
+            let lo = i.saturating_sub(r);
+            let hi = (i + r).min(n - 1);
+            for t in lo..=hi {
+                if pres[t] {
+                    let d = geom::sub(col[t], c);
+                    off[t - lo] = d;
+                    dd[t - lo] = geom::dot(d, d);
+                }
             }
             let sigma_t = match settings.kind {
                 FilterKind::AbfPaper => paper_sigma_t[i],
                 _ => {
-                    let su = 2.0 * sigma_n[j];
                     let mut acc = 0.0;
                     let mut k = 0.0;
                     for rr in 1..=r {
-                        let u = similarity(i, j, rr, su);
+                        // similarity(i, j, rr, su): its neighbours i - rr and i + rr lie in lo..=hi.
+                        let mut a = 0.0;
+                        let mut m = 0.0;
+                        for t in [i.checked_sub(rr), (i + rr < n).then_some(i + rr)]
+                            .into_iter()
+                            .flatten()
+                        {
+                            if pres[t] {
+                                a += geom::exp_neg((-dd[t - lo] / den_u) as f32) as f64;
+                                m += 1.0;
+                            }
+                        }
+                        let u = if m > 0.0 { a / m } else { f64::NAN };
                         if u.is_finite() {
                             acc += u;
                             k += 1.0;
@@ -284,25 +328,28 @@ pub fn denoise_joints(s: &Samples, settings: &FilterSettings, only: Option<&[usi
                     0.5 + (r as f64 - 0.5) * sim
                 }
             };
-            nb.clear();
-            for t in i.saturating_sub(r)..=(i + r).min(n - 1) {
-                if !present(t, j) {
+            // bilateral(c, neighbours, sigma_t, sigma_d), neighbours in time order, the centre weighing 1.
+            let den_t = 2.0 * sigma_t * sigma_t;
+            let mut acc = [0.0; 3];
+            let mut wsum = 0.0;
+            for t in lo..=hi {
+                if !pres[t] {
                     continue;
                 }
-                let w = if t == i {
-                    1.0
-                } else {
-                    weight(s.state(t, j), settings.inferred_weight)
-                };
-                nb.push(((s.times[t] - s.times[i]) / mdt, s.pos(t, j), w));
+                let w = if t == i { 1.0 } else { wts[t] };
+                let dt = (s.times[t] - s.times[i]) / mdt;
+                let e = -(dt * dt) / den_t - dd[t - lo] / den_d;
+                let g = w * geom::exp_neg(e as f32) as f64;
+                acc = geom::add(acc, geom::scale(off[t - lo], g));
+                wsum += g;
             }
-            col[i] = bilateral(s.pos(i, j), &nb, sigma_t, sigma_d[j]);
+            out[i] = if wsum > 0.0 && wsum.is_finite() {
+                geom::add(c, geom::scale(acc, 1.0 / wsum))
+            } else {
+                c
+            };
         }
-        col
-    };
-    let joints: Vec<usize> = match only {
-        Some(js) => js.iter().copied().filter(|j| *j < nj).collect(),
-        None => (0..nj).collect(),
+        out
     };
     // Joints are independent: long takes use a second thread for half of them.
     let cols: Vec<(usize, Vec<Vec3>)> = if n * joints.len() < 50_000 {
@@ -331,6 +378,248 @@ pub fn denoise_joints(s: &Samples, settings: &FilterSettings, only: Option<&[usi
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `denoise_joints` as it was before its inner loop was restructured (docs/benchmarks.md), kept verbatim as
+        /// the oracle the restructured loop must match bit for bit.
+        /// Detection needs 9 of a Kinect
+    /// skeleton's 20-32 joints; the abf-paper mode still computes its per-frame sigma_t from every joint, as the
+    /// paper defines it.
+    fn denoise_joints_reference(s: &Samples, settings: &FilterSettings, only: Option<&[usize]>) -> Vec<Vec3> {
+        let nj = s.n_joints;
+        let n = s.len();
+        let mut out = s.positions.clone();
+        if settings.kind == FilterKind::None || n < 2 {
+            return out;
+        }
+        let r = settings.radius.max(1);
+        let mdt = s.median_dt().max(1e-9);
+        let present =
+            |i: usize, j: usize| s.state(i, j) != Tracking::Missing && geom::is_present(s.pos(i, j));
+
+        let joints: Vec<usize> = match only {
+            Some(js) => js.iter().copied().filter(|j| *j < nj).collect(),
+            None => (0..nj).collect(),
+        };
+        let mut wanted = vec![false; nj];
+        for &j in &joints {
+            wanted[j] = true;
+        }
+
+        // sigma_d per joint, and the paper's per-frame sigma_t (shared by all joints).
+        let (sigma_d, sigma_n): (Vec<f64>, Vec<f64>) = match settings.kind {
+            FilterKind::AbfPaper => {
+                let sn = (0..nj)
+                    .filter_map(|j| whole_take_std(s, j))
+                    .filter(|v| *v > 0.0)
+                    .fold(f64::INFINITY, f64::min);
+                let sn = if sn.is_finite() { sn } else { 1e-3 };
+                (vec![2.0 * sn; nj], vec![sn; nj])
+            }
+            _ => {
+                // Per joint, and only for the joints filtered: each is a median and a MAD of every second
+                // difference, and detection filters 9 of a Kinect skeleton's 20-32 joints (the unused values are
+                // never read).
+                let sn: Vec<f64> = (0..nj)
+                    .map(|j| match wanted[j] {
+                        true => noise_sigma(s, j).unwrap_or(0.01).max(0.001),
+                        false => f64::NAN,
+                    })
+                    .collect();
+                (sn.iter().map(|v| 2.0 * v).collect(), sn)
+            }
+        };
+
+        // U(i,j,r) for r = 1..R; NaN where a boundary sample is absent on both sides.
+        let similarity = |i: usize, j: usize, rr: usize, sigma_u: f64| -> f64 {
+            let c = s.pos(i, j);
+            let mut acc = 0.0;
+            let mut k = 0.0;
+            for t in [i.checked_sub(rr), (i + rr < n).then_some(i + rr)]
+                .into_iter()
+                .flatten()
+            {
+                if present(t, j) {
+                    acc += geom::exp_neg(
+                        (-geom::dist2(s.pos(t, j), c) / (2.0 * sigma_u * sigma_u)) as f32,
+                    ) as f64;
+                    k += 1.0;
+                }
+            }
+            if k > 0.0 {
+                acc / k
+            } else {
+                f64::NAN
+            }
+        };
+        let local_step = |i: usize, j: usize| -> f64 {
+            let lo = i.saturating_sub(r).max(1);
+            let hi = (i + r).min(n - 1);
+            let mut acc = 0.0;
+            let mut k = 0.0;
+            for t in lo..=hi {
+                if present(t, j) && present(t - 1, j) {
+                    acc += geom::dist(s.pos(t, j), s.pos(t - 1, j));
+                    k += 1.0;
+                }
+            }
+            if k > 0.0 {
+                (acc / k).max(1e-6)
+            } else {
+                1e-6
+            }
+        };
+
+        let mut paper_sigma_t = vec![0.0; n];
+        if settings.kind == FilterKind::AbfPaper {
+            for (i, st) in paper_sigma_t.iter_mut().enumerate() {
+                let mut us = Vec::with_capacity(nj * r);
+                for j in 0..nj {
+                    if !present(i, j) {
+                        continue;
+                    }
+                    let su = local_step(i, j);
+                    for rr in 1..=r {
+                        let u = similarity(i, j, rr, su);
+                        if u.is_finite() {
+                            us.push(u);
+                        }
+                    }
+                }
+                let var = if us.len() > 1 {
+                    let m = us.iter().sum::<f64>() / us.len() as f64;
+                    us.iter().map(|u| (u - m) * (u - m)).sum::<f64>() / us.len() as f64
+                } else {
+                    0.0
+                };
+                *st = (2.0 * var.sqrt()).max(1e-6);
+            }
+        }
+
+        // One joint's filtered trajectory.
+        let filter_joint = |j: usize| -> Vec<Vec3> {
+            let mut col: Vec<Vec3> = (0..n).map(|i| s.pos(i, j)).collect();
+            let mut nb: Vec<(f64, Vec3, f64)> = Vec::with_capacity(2 * r + 1);
+            for i in 0..n {
+                if !present(i, j) {
+                    continue;
+                }
+                let sigma_t = match settings.kind {
+                    FilterKind::AbfPaper => paper_sigma_t[i],
+                    _ => {
+                        let su = 2.0 * sigma_n[j];
+                        let mut acc = 0.0;
+                        let mut k = 0.0;
+                        for rr in 1..=r {
+                            let u = similarity(i, j, rr, su);
+                            if u.is_finite() {
+                                acc += u;
+                                k += 1.0;
+                            }
+                        }
+                        let sim = if k > 0.0 { acc / k } else { 0.0 };
+                        0.5 + (r as f64 - 0.5) * sim
+                    }
+                };
+                nb.clear();
+                for t in i.saturating_sub(r)..=(i + r).min(n - 1) {
+                    if !present(t, j) {
+                        continue;
+                    }
+                    let w = if t == i {
+                        1.0
+                    } else {
+                        weight(s.state(t, j), settings.inferred_weight)
+                    };
+                    nb.push(((s.times[t] - s.times[i]) / mdt, s.pos(t, j), w));
+                }
+                col[i] = bilateral(s.pos(i, j), &nb, sigma_t, sigma_d[j]);
+            }
+            col
+        };
+        // Joints are independent: long takes use a second thread for half of them.
+        let cols: Vec<(usize, Vec<Vec3>)> = if n * joints.len() < 50_000 {
+            joints.iter().map(|&j| (j, filter_joint(j))).collect()
+        } else {
+            let (a, b) = joints.split_at(joints.len() / 2);
+            std::thread::scope(|sc| {
+                let h = sc.spawn(|| b.iter().map(|&j| (j, filter_joint(j))).collect::<Vec<_>>());
+                let mut v: Vec<(usize, Vec<Vec3>)> = a.iter().map(|&j| (j, filter_joint(j))).collect();
+                // A panic in the helper thread would be a bug; fall back to computing its joints here.
+                match h.join() {
+                    Ok(rest) => v.extend(rest),
+                    Err(_) => v.extend(b.iter().map(|&j| (j, filter_joint(j)))),
+                }
+                v
+            })
+        };
+        for (j, col) in cols {
+            for (i, p) in col.into_iter().enumerate() {
+                out[i * nj + j] = p;
+            }
+        }
+        out
+    }
+
+
+    #[test]
+    fn restructured_filter_is_bit_identical() {
+        // Noisy walking-like trajectories with missing and inferred joints, repeated poses and irregular steps.
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut uni = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..12 {
+            let (n, nj) = (50 + 300 * case, 1 + case % 5);
+            let mut t = 0.0;
+            let mut s = Samples {
+                n_joints: nj,
+                times: Vec::new(),
+                positions: Vec::new(),
+                tracking: Vec::new(),
+                frame_to_sample: (0..n).collect(),
+                repeated_times: 0,
+                repeated_poses: 0,
+            };
+            for i in 0..n {
+                t += [1.0 / 30.0, 0.003, 0.07, 1.0 / 30.0][(uni() * 4.0) as usize % 4];
+                s.times.push(t);
+                for j in 0..nj {
+                    let base = [(i as f64 * 0.05 + j as f64).sin(), 0.1 * j as f64, 2.0];
+                    let r = uni();
+                    let (p, st) = if r < 0.05 {
+                        ([f64::NAN; 3], Tracking::Missing)
+                    } else {
+                        let p = geom::add(base, [0.01 * uni(), 0.01 * uni(), 0.03 * uni()]);
+                        (p, if r < 0.15 { Tracking::Inferred } else { Tracking::Tracked })
+                    };
+                    s.positions.push(p);
+                    s.tracking.push(st);
+                }
+            }
+            for kind in [FilterKind::Abf, FilterKind::AbfPaper, FilterKind::None] {
+                for radius in [1, 3, 5] {
+                    let set = FilterSettings {
+                        kind,
+                        radius,
+                        inferred_weight: 0.3,
+                    };
+                    let only: Vec<usize> = (0..nj).step_by(2).collect();
+                    for o in [None, Some(&only[..])] {
+                        let (a, b) = (denoise_joints(&s, &set, o), denoise_joints_reference(&s, &set, o));
+                        for (k, (p, q)) in a.iter().zip(&b).enumerate() {
+                            assert!(
+                                p.iter().zip(q).all(|(x, y)| x.to_bits() == y.to_bits()),
+                                "case {case} {kind:?} r {radius} value {k}: {p:?} vs {q:?}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
 
     fn samples(xs: &[f64]) -> Samples {
         Samples {
