@@ -192,6 +192,27 @@ fn speeds(times: &[f64], p: &[Vec3]) -> Vec<Vec3> {
         .collect()
 }
 
+/// For each sample i, the range lo..hi of the samples within `half` seconds either side (inclusive, with 1e-9 s
+/// of slack; at least i's own sample): the same bounds as `partition_point(t < t_i - half - 1e-9)` and
+/// `partition_point(t <= t_i + half + 1e-9).max(lo + 1)` on each sample, found by two pointers since both only
+/// move forward as i does (`times` is non-decreasing).
+fn windows(times: &[f64], half: f64) -> Vec<(usize, usize)> {
+    let n = times.len();
+    let (mut lo, mut hi) = (0, 0);
+    (0..n)
+        .map(|i| {
+            let (a, b) = (times[i] - half - 1e-9, times[i] + half + 1e-9);
+            while lo < n && times[lo] < a {
+                lo += 1;
+            }
+            while hi < n && times[hi] <= b {
+                hi += 1;
+            }
+            (lo, hi.max(lo + 1))
+        })
+        .collect()
+}
+
 /// Compute features. `positions` are sample-major with missing values already filled (see
 /// `sampling::fill_missing`); `times` strictly increasing.
 pub fn compute(
@@ -245,15 +266,18 @@ pub fn compute(
     // A joint's floor level: the 5th percentile of its height after a running median over +-0.067 s. Without
     // the median, single-frame downward jitter and Kinect's foot-joint snaps set the level, and every height of
     // a noisy take reads a few centimetres too high (measured in docs/evaluation.md).
-    let level = |v: &Vec<f64>| {
+    // Samples within +-0.067 s and +-0.1 s of each one (inclusive, 1e-9 s slack), as index ranges: the
+    // bounds only move forward with i (times increase), so two pointers find them for the whole take in one
+    // pass, where a binary search per sample and window was a tenth of the features' time.
+    let w067 = windows(times, 0.067);
+    let w100 = windows(times, 0.1);
+    let mut buf: Vec<f64> = Vec::new();
+    let mut level = |v: &Vec<f64>| {
         let mut m: Vec<f64> = (0..v.len())
             .map(|i| {
-                let lo = times.partition_point(|t| *t < times[i] - 0.067 - 1e-9);
-                let hi = times
-                    .partition_point(|t| *t <= times[i] + 0.067 + 1e-9)
-                    .max(lo + 1);
-                let mut w = v[lo..hi].to_vec();
-                geom::median(&mut w).unwrap_or(v[i])
+                buf.clear();
+                buf.extend_from_slice(&v[w067[i].0..w067[i].1]);
+                geom::median(&mut buf).unwrap_or(v[i])
             })
             .collect();
         geom::quantile(&mut m, 0.05).unwrap_or(0.0)
@@ -280,8 +304,11 @@ pub fn compute(
         FeatureSet::All
     };
     let k = set.n_features();
-    let mut out = [vec![0.0; n * k], vec![0.0; n * k]];
-    for (fi, f) in feet.iter().enumerate() {
+    // One foot's matrix. The feet are independent: long takes compute the right one on a second thread.
+    let foot_rows = |fi: usize| -> Vec<f64> {
+        let f = &feet[fi];
+        let mut out = vec![0.0; n * k];
+        let mut buf: Vec<f64> = Vec::new();
         let toe_v = speeds(times, &traj(f.toe));
         let ank_v = speeds(times, &traj(f.ankle));
         let toe_speed: Vec<f64> = toe_v.iter().map(|v| geom::norm(*v)).collect();
@@ -297,7 +324,7 @@ pub fn compute(
             if geom::norm(pn) < 1e-6 * geom::dot(hip_axis, hip_axis).max(1e-12) {
                 pn = geom::cross(hip_axis, up);
             }
-            let row = &mut out[fi][i * k..(i + 1) * k];
+            let row = &mut out[i * k..(i + 1) * k];
             row[0] = toe_h[fi][i];
             row[1] = ank_h[fi][i];
             row[2] = geom::angle(thigh, shank).to_degrees();
@@ -325,22 +352,15 @@ pub fn compute(
                 };
                 let (tv, th) = split(toe_v[i]);
                 let (av, ah) = split(ank_v[i]);
-                // Samples within a time window around i (inclusive).
-                let window = |half: f64| {
-                    let lo = times.partition_point(|t| *t < times[i] - half - 1e-9);
-                    let hi = times
-                        .partition_point(|t| *t <= times[i] + half + 1e-9)
-                        .max(lo + 1);
-                    lo..hi
-                };
-                let min_h = toe_rel[fi][window(0.1)]
+                let min_h = toe_rel[fi][w100[i].0..w100[i].1]
                     .iter()
                     .copied()
                     .fold(f64::INFINITY, f64::min);
-                let mut win: Vec<f64> = toe_speed[window(0.067)].to_vec();
-                let med_v = geom::median(&mut win).unwrap_or(toe_speed[i]);
-                let w = window(0.067);
-                let (a, b) = (w.start, w.end - 1);
+                let (lo, hi) = w067[i];
+                buf.clear();
+                buf.extend_from_slice(&toe_speed[lo..hi]);
+                let med_v = geom::median(&mut buf).unwrap_or(toe_speed[i]);
+                let (a, b) = (lo, hi - 1);
                 let wide = |j: usize| {
                     let dt = times[b] - times[a];
                     if dt > 0.0 {
@@ -372,7 +392,19 @@ pub fn compute(
                 }
             }
         }
-    }
+        out
+    };
+    let out = if n < 2000 {
+        [foot_rows(0), foot_rows(1)]
+    } else {
+        std::thread::scope(|sc| {
+            let h = sc.spawn(|| foot_rows(1));
+            let left = foot_rows(0);
+            // A panic on the helper would be a bug; compute its foot here instead.
+            let right = h.join().unwrap_or_else(|_| foot_rows(1));
+            [left, right]
+        })
+    };
     Features {
         set,
         n,
@@ -385,6 +417,27 @@ pub fn compute(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn two_pointer_windows_equal_binary_search() {
+        // Irregular steps (3 ms to 0.2 s, some equal to the window), as joined and dropped-frame takes have.
+        let mut t = vec![0.0];
+        let mut state = 7u64;
+        for _ in 0..3000 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let step = [0.003, 0.0333, 0.067, 0.1, 0.2, 0.032, 0.0335][(state >> 33) as usize % 7];
+            t.push(t[t.len() - 1] + step);
+        }
+        for half in [0.067, 0.1] {
+            let w = windows(&t, half);
+            for (i, &(lo, hi)) in w.iter().enumerate() {
+                let l = t.partition_point(|x| *x < t[i] - half - 1e-9);
+                let h = t.partition_point(|x| *x <= t[i] + half + 1e-9).max(l + 1);
+                assert_eq!((lo, hi), (l, h), "sample {i}, half {half}");
+            }
+        }
+        assert!(windows(&[], 0.1).is_empty());
+    }
 
     #[test]
     fn paper_features_on_a_known_pose() {
