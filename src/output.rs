@@ -38,19 +38,88 @@ pub fn detection_csv(take: &Take, det: &Detection) -> String {
     let mut s = String::with_capacity(take.n_frames() * 40 + 64);
     s.push_str("frame,time,left,right,left_p,right_p\n");
     for f in 0..take.n_frames() {
-        use std::fmt::Write as _;
-        let _ = writeln!(
-            s,
-            "{},{:.6},{},{},{:.4},{:.4}",
-            f,
-            take.times[f],
-            det.labels[0][f] as u8,
-            det.labels[1][f] as u8,
-            det.probs[0][f],
-            det.probs[1][f]
-        );
+        // Written digit by digit (`push_uint`, `push_fixed`): `write!` with `{:.6}` / `{:.4}` was a twentieth of
+        // `detect`'s instructions on an 11,000-frame take, mostly its exact-decimal fallback (docs/benchmarks.md).
+        push_uint(&mut s, f as u64);
+        s.push(',');
+        push_fixed(&mut s, take.times[f], 6);
+        s.push(',');
+        s.push(if det.labels[0][f] { '1' } else { '0' });
+        s.push(',');
+        s.push(if det.labels[1][f] { '1' } else { '0' });
+        s.push(',');
+        push_fixed(&mut s, det.probs[0][f], 4);
+        s.push(',');
+        push_fixed(&mut s, det.probs[1][f], 4);
+        s.push('\n');
     }
     s
+}
+
+fn push_uint(s: &mut String, mut v: u64) {
+    let mut buf = [0u8; 20];
+    let mut i = buf.len();
+    loop {
+        i -= 1;
+        buf[i] = b'0' + (v % 10) as u8;
+        v /= 10;
+        if v == 0 {
+            break;
+        }
+    }
+    // ASCII digits only.
+    s.push_str(std::str::from_utf8(&buf[i..]).unwrap_or(""));
+}
+
+/// `write!(s, "{v:.digits$}")`: the exact binary value rounded to `digits` decimals, ties to even, as Rust's
+/// formatter does, computed in integers for |v| < 2^52 and `digits` <= 9 (every time and probability `detect`
+/// writes); anything else goes to the formatter itself. Test `fixed_point_matches_the_formatter`.
+pub(crate) fn push_fixed(s: &mut String, v: f64, digits: u32) {
+    use std::fmt::Write as _;
+    let bits = v.to_bits();
+    let biased = ((bits >> 52) & 0x7ff) as i32;
+    let frac = bits & ((1u64 << 52) - 1);
+    // v = m * 2^e exactly.
+    let (m, e) = if biased == 0 {
+        (frac, -1074)
+    } else {
+        (frac | (1u64 << 52), biased - 1075)
+    };
+    if biased == 0x7ff || e >= 0 || digits > 9 {
+        let _ = write!(s, "{v:.*}", digits as usize);
+        return;
+    }
+    let k = (-e) as u32;
+    let p10 = 10u128.pow(digits);
+    // |v| * 10^digits = num / 2^k, num < 2^53 * 10^9 < 2^83.
+    let num = m as u128 * p10;
+    let q = if k >= 120 {
+        0 // num / 2^k < 1/2
+    } else {
+        let q = num >> k;
+        let rem = num - (q << k);
+        let half = 1u128 << (k - 1);
+        if rem > half || (rem == half && q & 1 == 1) {
+            q + 1
+        } else {
+            q
+        }
+    };
+    if bits >> 63 == 1 {
+        s.push('-');
+    }
+    push_uint(s, (q / p10) as u64);
+    if digits > 0 {
+        s.push('.');
+        let f = (q % p10) as u64;
+        let mut buf = [b'0'; 9];
+        let mut x = f;
+        for i in (0..digits as usize).rev() {
+            buf[i] = b'0' + (x % 10) as u8;
+            x /= 10;
+        }
+        s.push_str(std::str::from_utf8(&buf[..digits as usize]).unwrap_or(""));
+    }
 }
 
 /// Segments as JSON.
@@ -156,4 +225,43 @@ pub fn named_csv(take: &Take, positions: &[Vec3]) -> String {
         s.push('\n');
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fixed_point_matches_the_formatter() {
+        let check = |v: f64, d: u32| {
+            let mut a = String::new();
+            push_fixed(&mut a, v, d);
+            let b = format!("{v:.*}", d as usize);
+            assert_eq!(a, b, "{v:e} with {d} decimals");
+        };
+        for v in [
+            0.0, -0.0, 0.25, 0.125, 0.5, 1.5, 2.5, 0.375, -1e-5, 5e-5, 1.5e-4, 0.01, 0.99995, 0.999949999,
+            1.0, 366.72, 12.345, 4503599627370495.5, 4503599627370496.0, 1e300, -1e300, 5e-324, f64::MIN_POSITIVE,
+            f64::NAN, f64::INFINITY, f64::NEG_INFINITY,
+        ] {
+            for d in [0, 1, 2, 4, 6, 9, 12] {
+                check(v, d);
+            }
+        }
+        let mut state = 0x243F6A8885A308D3u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for _ in 0..100_000 {
+            let r = next();
+            // Any bit pattern; times like a clock in ms / 1000; probabilities; exact ties m / 2^j.
+            check(f64::from_bits(r), (r % 10) as u32);
+            check((r % 100_000_000) as f64 / 1000.0, 6);
+            check((r >> 11) as f64 / (1u64 << 53) as f64, 4);
+            check((r % 100_000) as f64 / (1u64 << (r % 20)) as f64, (r >> 60) as u32 % 7);
+        }
+    }
 }
