@@ -94,6 +94,15 @@ impl Model {
             path: Some(origin.into()),
             ..Default::default()
         };
+        // Straight into the structs when the text is a well-formed model of this version: the tree of
+        // `serde_json::Value`s for the embedded model's ~60,000 numbers cost more than the parse itself (3% of
+        // `detect` on an 11,000-frame take, docs/benchmarks.md). Anything else takes the checked path below,
+        // whose messages say what is wrong; both end in the same checks.
+        if let Ok(m) = serde_json::from_str::<Model>(text) {
+            if m.format == MODEL_FORMAT && m.version == MODEL_VERSION {
+                return Model::checked(m, at());
+            }
+        }
         let v: serde_json::Value = serde_json::from_str(text).map_err(|e| Error::Model {
             at: Location {
                 line: Some(e.line()),
@@ -124,6 +133,12 @@ impl Model {
             at: at(),
             message: format!("model file is incomplete or has wrong fields: {e}"),
         })?;
+        Model::checked(m, at())
+    }
+
+    /// What a parsed model must satisfy beyond its JSON shape.
+    fn checked(m: Model, at: Location) -> Result<Model> {
+        let at = || at.clone();
         if m.feature_version != FEATURE_VERSION {
             return Err(Error::Model {
                 at: at(),
