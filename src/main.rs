@@ -494,7 +494,15 @@ fn cmd_detect(a: DetectArgs) -> Result<()> {
         }
     }
     let ro = read_options(&a.read)?;
-    let model = load_model(&a.model)?;
+    // The model is parsed while the first take is read (they are independent, and parsing the embedded
+    // model's JSON is a few percent of `detect` on a long take). A model error is still the one reported.
+    let (model, first) = std::thread::scope(|sc| {
+        let h = sc.spawn(|| load_model(&a.model));
+        let first = a.takes.first().map(|p| take::read(p, &ro));
+        (h.join().unwrap_or_else(|_| load_model(&a.model)), first)
+    });
+    let model = model?;
+    let mut first = first;
     let mut seg = model.segments;
     if let Some(v) = a.min_plant {
         seg.min_plant_s = v;
@@ -515,7 +523,10 @@ fn cmd_detect(a: DetectArgs) -> Result<()> {
         std::fs::create_dir_all(d).map_err(|e| Error::io(d, e))?;
     }
     for_each_take(&a.takes, a.quiet, |p| {
-        let take = take::read(p, &ro)?;
+        let take = match first.take() {
+            Some(t) => t?,
+            None => take::read(p, &ro)?,
+        };
         let det = pipeline::detect(&take, &model, &opts).map_err(|e| e.in_file(p))?;
         let csv = footplant::output::detection_csv(&take, &det);
         let seg_path = match (&a.segments, &a.out_dir, &a.output) {
@@ -1120,7 +1131,31 @@ fn cmd_calibrate(a: CalibrateArgs) -> Result<()> {
     footplant::output::write_atomic(&a.output, params.to_json().as_bytes())
 }
 
+/// glibc serves every allocation of 128 KB or more with a fresh `mmap`, whose zeroed pages then fault in one by
+/// one and are unmapped again on free: `detect` on an 11,000-frame take allocates ~35 MB that way (the file,
+/// the take, samples, filtered positions, features), and page faults were a sixth of its time
+/// (docs/benchmarks.md). Serving them from the heap instead, and keeping freed heap memory, lets later buffers
+/// reuse the pages of earlier ones. A tuning only: on failure (or another libc) allocation works as before.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn keep_large_allocations_on_the_heap() {
+    extern "C" {
+        fn mallopt(param: i32, value: i32) -> i32;
+    }
+    const M_TRIM_THRESHOLD: i32 = -1;
+    const M_MMAP_THRESHOLD: i32 = -3;
+    // SAFETY: mallopt only changes allocator parameters; it is called before any other thread exists. 32 MB
+    // is glibc's largest mmap threshold on 64-bit targets (larger blocks are still mapped, and returned).
+    unsafe {
+        mallopt(M_MMAP_THRESHOLD, 32 << 20);
+        mallopt(M_TRIM_THRESHOLD, 256 << 20);
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn keep_large_allocations_on_the_heap() {}
+
 fn main() -> ExitCode {
+    keep_large_allocations_on_the_heap();
     let cli = Cli::parse();
     let res = match cli.cmd {
         Cmd::Detect(a) => cmd_detect(a),

@@ -51,11 +51,12 @@ impl Samples {
     pub fn from_take(take: &Take) -> Samples {
         let nj = take.n_joints();
         let nf = take.n_frames();
+        // Sized for one sample per frame (the usual case): growing them was a few percent of `detect`.
         let mut s = Samples {
             n_joints: nj,
-            times: Vec::new(),
-            positions: Vec::new(),
-            tracking: Vec::new(),
+            times: Vec::with_capacity(nf),
+            positions: Vec::with_capacity(nf * nj),
+            tracking: Vec::with_capacity(nf * nj),
             frame_to_sample: Vec::with_capacity(nf),
             repeated_times: 0,
             repeated_poses: 0,
