@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Side-by-side speed benchmark: `footplant detect` against a NumPy + scikit-learn re-implementation of the same
-# pipeline (benches/sklearn_pipeline.py) on one 11,000-frame Kinect-like take. What it measures and the latest
-# numbers: docs/benchmark.md. Run from the repository root:
+# pipeline (benches/sklearn_pipeline.py) on one 11,000-frame real Kinect take (Kinder-Gator recordings joined).
+# What it measures and the latest numbers: docs/benchmarks.md. Run from the repository root:
 #
 #   bash benches/compare_sklearn.sh            # about 2-3 minutes on 2 cores (more if it has to compile)
 #
@@ -30,14 +30,15 @@ if ! "$py" -c "import pandas" 2>/dev/null; then
   echo "note: pandas is not installed; the Python side reads the CSV with numpy.loadtxt (about 0.2 s slower on" >&2
   echo "      11,000 frames than pandas.read_csv, which would flatter footplant): $py -m pip install pandas" >&2
 fi
-if [ ! -d "$data/mocap/cmu" ]; then
-  echo "compare_sklearn.sh: no CMU clips in $data/mocap/cmu (set FOOTPLANT_DATA)" >&2
+if [ ! -d "$data/mocap/cmu" ] || [ ! -d "$data/kinect_v1/kinder_gator" ]; then
+  echo "compare_sklearn.sh: needs the CMU clips ($data/mocap/cmu, training) and the Kinder-Gator Kinect v1" >&2
+  echo "    takes ($data/kinect_v1/kinder_gator, the bench take); set FOOTPLANT_DATA" >&2
   exit 3
 fi
 
 echo "== build (release, embedded models/default.json)"
 cargo build --release --quiet
-mkdir -p "$work/train" "$work/benchtake"
+mkdir -p "$work/train"
 
 echo "== machine"
 cpu=$(grep -m1 'model name' /proc/cpuinfo | sed 's/\s*:\s*/: /')
@@ -77,45 +78,11 @@ for clip in "${clips[@]}"; do
   done
 done
 
-echo "== bench take: $frames frames from CMU clips simulated with seeds 1001.. (not the training seeds)"
-: > "$work/bench_parts.txt"
-seed=1001
-have=0
-while [ "$have" -lt "$frames" ]; do
-  for clip in "${clips[@]}"; do
-    stem=$(basename "$clip" .bvh)
-    part="$work/benchtake/${stem}_s$seed.csv"
-    "$bin" simulate "$clip" -o "$part" --seed "$seed"
-    echo "$part" >> "$work/bench_parts.txt"
-    have=$((have + $(wc -l < "$part") - 1))
-    [ "$have" -ge "$frames" ] && break
-  done
-  seed=$((seed + 1))
-done
-"$py" - "$work/bench_parts.txt" "$frames" "$work/bench.csv" <<'EOF'
-# Concatenate: one header, frames renumbered, each part's clock shifted to start one step after the last.
-import sys
-parts, frames, out = open(sys.argv[1]).read().split(), int(sys.argv[2]), sys.argv[3]
-rows, header, t_next = [], None, 0.0
-for p in parts:
-    with open(p) as f:
-        h = f.readline()
-        if header is None:
-            header = h
-        elif h != header:
-            sys.exit(f"{p}: different columns")
-        lines = [l.rstrip("\n").split(",", 2) for l in f if l.strip()]
-    t0 = float(lines[0][1])
-    times = [float(l[1]) - t0 + t_next for l in lines]
-    dt = (times[-1] - times[0]) / max(len(times) - 1, 1)
-    for l, t in zip(lines, times):
-        rows.append(f"{len(rows)},{t:.6f},{l[2]}")
-    t_next = times[-1] + dt
-with open(out, "w") as f:
-    f.write(header)
-    f.write("\n".join(rows[:frames]) + "\n")
-print(f"{out}: {min(len(rows), frames)} frames from {len(parts)} simulated clips, {t_next:.1f} s")
-EOF
+kg="$data/kinect_v1/kinder_gator"
+echo "== bench take: $frames frames of real Kinect v1 recordings (Kinder-Gator, $(ls "$kg"/*/*.csv | wc -l) takes joined)"
+# Real sensor data, rows copied as recorded (Timestamp in ms, 20 joints, the text Action column), clock made
+# continuous across the joins; built here, never committed (research-only data, see ../shared/data/README.md).
+"$py" benches/join_takes.py --frames "$frames" -o "$work/bench.csv" "$kg"/*/*.csv
 
 echo "== footplant model"
 # The build embeds models/default.json. An embedded model that does not load (e.g. trained on older feature

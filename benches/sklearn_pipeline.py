@@ -1,16 +1,18 @@
 #!/usr/bin/env python3
 """footplant's detection pipeline re-implemented with NumPy + scikit-learn, for the side-by-side speed
-benchmark (docs/benchmark.md, run by benches/compare_sklearn.sh).
+benchmark (docs/benchmarks.md, run by benches/compare_sklearn.sh).
 
 Scope: a named-column Kinect v1 CSV as `footplant simulate` writes it (columns `frame`, `time` in seconds,
-`<Joint>X/Y/Z` in metres with +y up, optional `<Joint>State` 0/1/2), the same stages as `footplant detect`
-with the embedded default model:
+`<Joint>X/Y/Z` in metres with +y up, optional `<Joint>State` 0/1/2) or as Kinder-Gator recorded it
+(`Timestamp` in ms, other columns such as `User-ID` and the text `Action` skipped), the same stages as
+`footplant detect` with the embedded default model:
 
   read -> samples (rows sharing a time or repeating the previous pose are merged, src/sampling.rs) -> robust
   adaptive bilateral filter `abf` (src/denoise.rs) -> fill gaps by linear interpolation -> ground plane (the
   same Tukey IRLS ridge fit as src/ground.rs) -> the features the model names (src/features.rs: F1-F10 and the
   extended ones, definitions v1 or v2) -> StandardScaler -> sklearn.svm.NuSVC (RBF) decision_function -> Platt
-  sigmoid -> height gate (src/pipeline.rs, when the model has one) -> p > 0.5 -> segment clean-up (drop plants
+  sigmoid -> height gate (src/pipeline.rs, when the model has one) -> the model's smoothing (two-state HMM
+  decoded by Viterbi, src/smooth.rs, or p > 0.5) -> segment clean-up (drop plants
   < 0.1 s, fill gaps <= 0.05 s, src/segments.rs) -> CSV `frame,time,left,right,left_p,right_p`.
 
 Not covered (footplant handles them, this script refuses or ignores them): other layouts (BVH, text, JSON), a
@@ -90,48 +92,45 @@ class Take:
         self.roles = roles
 
 
-def _parse_numbers(body, ncols):
+def _parse_numbers(body, usecols):
     # Empty cells are missing joints: make them "nan" so NumPy's C parser takes the whole block at once.
     body = body.replace("\r", "")
     body = body.replace(",,", ",nan,").replace(",,", ",nan,")
     body = body.replace(",\n", ",nan\n")
     if body.endswith(","):
         body += "nan"
-    data = np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2, dtype=np.float64)
-    if data.shape[1] != ncols:
-        raise ValueError(f"{data.shape[1]} columns in the rows, {ncols} in the header")
-    return data
+    return np.loadtxt(io.StringIO(body), delimiter=",", ndmin=2, dtype=np.float64, usecols=usecols)
 
 
-def read_csv_matrix(path):
-    """(header, float matrix with NaN for empty cells): pandas' C reader when installed, else NumPy's."""
-    if pd is not None:
-        df = pd.read_csv(path, dtype=np.float64, skipinitialspace=True)
-        return [str(c) for c in df.columns], df.to_numpy(dtype=np.float64)
-    with open(path, encoding="utf-8") as f:
-        header = f.readline().strip().split(",")
-        body = f.read()
-    return header, _parse_numbers(body, len(header))
+def _time_column(lower):
+    """(index, divisor to seconds) of the clock column, as src/take/csv.rs names it: `time` in s,
+    `Timestamp` in ms (divided, not multiplied by 1e-3, to round as footplant does)."""
+    for c, h in enumerate(lower):
+        if h in ("time", "times", "time_s"):
+            return c, 1.0
+        if h in ("timestamp", "time_ms", "timestamp_ms"):
+            return c, 1000.0
+    return None, None
 
 
-def read_take(path):
-    header, data = read_csv_matrix(path)
+def _take_columns(header):
+    """The columns footplant reads: the clock, joint axes and joint states (Kinder-Gator's text `Action` and
+    its `User-ID` are skipped, as footplant skips them). Returns (time index, unit, joint names, per joint
+    {axis: column, 'state': column})."""
     lower = [h.strip().lower() for h in header]
-    if any(h.startswith("floorclipplane") for h in lower):
-        raise ValueError(f"{path}: file floor clip planes are not implemented in this re-implementation")
-    if "time" not in lower:
-        raise ValueError(f"{path}: needs a `time` column in seconds")
-    nf = data.shape[0]
+    tcol, unit = _time_column(lower)
     joints = {}  # name -> {axis: col, 'state': col}
     order = []
     for c, h in enumerate(header):
         h = h.strip()
+        if c == tcol or h.lower() == "frame":
+            continue
         m = _STATE.match(h)
         if m and m.group(1):
             joints.setdefault(m.group(1), {})["state"] = c
             continue
         m = _AXIS.match(h)
-        if m and m.group(1) and h.lower() not in ("frame", "time"):
+        if m and m.group(1):
             name = m.group(1)
             if name not in joints:
                 joints[name] = {}
@@ -139,14 +138,42 @@ def read_take(path):
                 order.append(name)
             joints[name][m.group(2).lower()] = c
     names = [n for n in order if all(a in joints[n] for a in "xyz")]
+    return tcol, unit, names, joints
+
+
+def read_csv_matrix(path, usecols):
+    """Float matrix of the columns `usecols` (in file order), NaN for empty cells: pandas' C reader when
+    installed, else NumPy's."""
+    if pd is not None:
+        df = pd.read_csv(path, dtype=np.float64, skipinitialspace=True, usecols=usecols)
+        return df.to_numpy(dtype=np.float64)
+    with open(path, encoding="utf-8") as f:
+        f.readline()
+        body = f.read()
+    return _parse_numbers(body, usecols)
+
+
+def read_take(path):
+    with open(path, encoding="utf-8") as f:
+        header = f.readline().rstrip("\r\n").split(",")
+    lower = [h.strip().lower() for h in header]
+    if any(h.startswith("floorclipplane") for h in lower):
+        raise ValueError(f"{path}: file floor clip planes are not implemented in this re-implementation")
+    tcol, unit, names, joints = _take_columns(header)
+    if tcol is None:
+        raise ValueError(f"{path}: needs a `time` column in seconds or a `Timestamp` in ms")
+    used = sorted({tcol} | {c for n in names for c in joints[n].values()})
+    data = read_csv_matrix(path, used)
+    at = {c: k for k, c in enumerate(used)}
+    nf = data.shape[0]
     nj = len(names)
     pos = np.empty((nf, nj, 3))
     trk = np.full((nf, nj), TRACKED, dtype=np.int8)
     for j, n in enumerate(names):
         for a, ax in enumerate("xyz"):
-            pos[:, j, a] = data[:, joints[n][ax]]
+            pos[:, j, a] = data[:, at[joints[n][ax]]]
         if "state" in joints[n]:
-            s = data[:, joints[n]["state"]]
+            s = data[:, at[joints[n]["state"]]]
             trk[:, j] = np.where(np.isnan(s), TRACKED, s).astype(np.int8)
     # Missing: NaN, exactly (0,0,0), or state 0.
     zero = np.all(pos == 0.0, axis=2)
@@ -178,7 +205,7 @@ def read_take(path):
     if not (0.2 < leg < 2.0):
         raise ValueError(f"{path}: leg length {leg:.3f} is not metres; other units are not implemented here")
     _mask_calibration_first_frame(pos, trk)
-    times = data[:, lower.index("time")].copy()
+    times = data[:, at[tcol]] / unit
     times -= times[0]
     if not np.all(np.isfinite(times)) or np.any(np.diff(times) < 0):
         raise ValueError(f"{path}: time must be finite and non-decreasing")
@@ -664,6 +691,53 @@ def sigmoid_predict(h, a, b):
     return np.where(fapb >= 0, e / (1.0 + e), 1.0 / (1.0 + e))
 
 
+def viterbi(p, times, switch_time_s):
+    """src/smooth.rs: two-state HMM (planted / not) decoded by Viterbi; switching chance 1 - exp(-dt / tau).
+    Sequential by nature, so a Python loop over precomputed NumPy terms; `math` (libm, as Rust's f64::ln and
+    exp) rather than NumPy's own log/exp, so ties break exactly as footplant's do."""
+    n = len(p)
+    if n == 0:
+        return np.zeros(0, dtype=bool)
+    v = np.clip(p, 1e-4, 1.0 - 1e-4).tolist()
+    log = math.log
+    e1 = [log(x) for x in v]
+    e0 = [log(1.0 - x) for x in v]
+    tau = max(switch_time_s, 1e-6)
+    t = times.tolist()
+    s0, s1 = e0[0], e1[0]
+    back0 = bytearray(n)  # previous state of the best path ending in state 0 / 1 at i
+    back1 = bytearray(n)
+    back1[0] = 1
+    for i in range(1, n):
+        dt = max(t[i] - t[i - 1], 0.0)
+        sw = min(max(1.0 - math.exp(-dt / tau), 1e-12), 0.5)
+        ls, lk = log(sw), log(1.0 - sw)
+        stay, come = s0 + lk, s1 + ls
+        if stay >= come:
+            n0 = stay
+        else:
+            n0, back0[i] = come, 1
+        stay, come = s1 + lk, s0 + ls
+        if stay >= come:
+            n1, back1[i] = stay, 1
+        else:
+            n1 = come
+        s0, s1 = n0 + e0[i], n1 + e1[i]
+    state = 1 if s1 > s0 else 0
+    out = np.zeros(n, dtype=bool)
+    for i in range(n - 1, -1, -1):
+        out[i] = state == 1
+        state = back1[i] if state else back0[i]
+    return out
+
+
+def decide(p, times, smoothing):
+    """src/smooth.rs `decide`: the model's smoothing (HMM or p > 0.5)."""
+    if smoothing and smoothing.get("kind") == "hmm":
+        return viterbi(p, times, smoothing["switch_time_s"])
+    return p > 0.5
+
+
 def _spans(lab):
     x = np.concatenate([[False], lab, [False]]).astype(np.int8)
     dx = np.diff(x)
@@ -707,8 +781,9 @@ def write_detect_csv(path, times, labels, probs):
 class SklearnModel:
     """StandardScaler + NuSVC + Platt (A, B) on the grouped out-of-fold decision values."""
 
-    def __init__(self, scaler, svc, platt, names, gate=None):
+    def __init__(self, scaler, svc, platt, names, gate=None, smoothing=None):
         self.scaler, self.svc, self.platt, self.names, self.gate = scaler, svc, platt, names, gate
+        self.smoothing = smoothing
 
     def decision(self, X):
         return self.svc.decision_function(self.scaler.transform(X))
@@ -727,6 +802,7 @@ def save_model(model, path):
                 "platt": model.platt,
                 "names": model.names,
                 "gate": model.gate,
+                "smoothing": model.smoothing,
             },
             f,
         )
@@ -735,7 +811,9 @@ def save_model(model, path):
 def load_model(path):
     with open(path, "rb") as f:
         d = pickle.load(f)
-    return SklearnModel(d["scaler"], d["svc"], tuple(d["platt"]), d["names"], d.get("gate"))
+    return SklearnModel(
+        d["scaler"], d["svc"], tuple(d["platt"]), d["names"], d.get("gate"), d.get("smoothing")
+    )
 
 
 class ShippedModel:
@@ -746,6 +824,7 @@ class ShippedModel:
             full = json.load(f)
         m = full["svm"]
         self.gate = full.get("height_gate_m")
+        self.smoothing = full.get("smoothing")
         self.names = m["features"]
         unknown = [c for c in self.names if c not in COLUMNS]
         if unknown:
@@ -805,7 +884,7 @@ def detect(path, model, out_path, stages=None):
     labels, probs = [], []
     for foot in range(2):
         pf = p[foot * n : (foot + 1) * n]
-        raw = pf > 0.5
+        raw = decide(pf, s.times, model.smoothing)
         cleaned = clean_spans(raw, s.times, s.ends)
         labels.append(cleaned[s.frame_to_sample])
         probs.append(np.clip(pf, 0.0, 1.0)[s.frame_to_sample])
@@ -972,7 +1051,7 @@ def cmd_train(a):
     platt = sigmoid_train(oof, np.where(Yu, 1.0, -1.0))
     sc, svc = fit_svc(Xu, Yu, nu, gamma)
     secs = time.perf_counter() - t0
-    model = SklearnModel(sc, svc, platt, names, gate)
+    model = SklearnModel(sc, svc, platt, names, gate, full.get("smoothing"))
     save_model(model, a.output)
     info = {
         "takes": len(items),
