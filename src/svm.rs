@@ -30,7 +30,6 @@ use crate::features::{FeatureSet, Features, PAPER_NAMES};
 use crate::geom::exp_neg;
 use libsvm_rs::predict::predict_values;
 use libsvm_rs::probability::{sigmoid_predict, sigmoid_train};
-use libsvm_rs::train::svm_train;
 use libsvm_rs::{check_parameter, KernelType, SvmNode, SvmParameter, SvmProblem, SvmType};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -46,6 +45,10 @@ pub const SV_CHUNK: usize = 256;
 /// Support vectors whose kernel values are computed together in registers (the internal layout pads the
 /// support-vector count to a multiple of this).
 const LANES: usize = 8;
+/// Queries whose kernel values the AVX2 predictor computes together (eight accumulators and a column of
+/// support vectors fill nine of the sixteen registers).
+#[cfg(target_arch = "x86_64")]
+const GROUP: usize = 8;
 
 /// Stated agreement of [`SvmModel::decision`] with libsvm-rs's `predict_values` on the same trained model:
 /// `|h_ours - h_libsvm| <= DECISION_TOLERANCE * (1 + |h_libsvm|)`. Sources of difference: f32 storage and
@@ -476,7 +479,7 @@ impl SvmModel {
         };
         // The feet are independent: on long takes predict the right one on a second thread (the SVM is most
         // of `detect`'s compute, docs/benchmark.md). Short takes are not worth a thread.
-        if features.n < 2000 {
+        if features.n < 2000 || !crate::par::parallel() {
             return Ok([foot_proba(0)?, foot_proba(1)?]);
         }
         let (left, right) = std::thread::scope(|sc| {
@@ -507,7 +510,7 @@ impl SvmModel {
         self.decision_block_impl(xq, rows, out)
     }
 
-    /// [`SvmModel::decision_block_impl`] written out in AVX2 intrinsics, four queries at a time: the same
+    /// [`SvmModel::decision_block_impl`] written out in AVX2 intrinsics, eight queries at a time: the same
     /// operations in the same order on each lane (separate multiplies and adds, as the compiler emits for the
     /// generic loop: Rust never fuses them into FMAs), so the same bits (test `avx2_kernel_is_bit_identical`),
     /// in about half the instructions of the compiler's own vectorisation of that loop (docs/benchmarks.md).
@@ -542,36 +545,46 @@ impl SvmModel {
             self.coef32.as_ptr(),
         );
         let mut h = [0f64; QUERY_BLOCK];
+        // Each group's query values broadcast once to whole registers, so the inner loop multiplies by them
+        // straight from memory (one instruction, not a broadcast and a multiply).
+        let mut xb: Vec<__m256> = vec![zero; GROUP * d];
         let mut c0 = 0;
         while c0 < mp {
             let c1 = (c0 + SV_CHUNK).min(mp);
-            for r in (0..rows).step_by(4) {
+            for r in (0..rows).step_by(GROUP) {
                 // A short last group repeats its last row (computed, not added twice).
-                let rr = [r, r + 1, r + 2, r + 3].map(|k| k.min(rows - 1));
-                let x = rr.map(|k| xq[k * d..(k + 1) * d].as_ptr());
-                let q = rr.map(|k| _mm256_set1_ps(qn[k]));
-                let mut s = [zero; 4];
+                let rr: [usize; GROUP] = std::array::from_fn(|k| (r + k).min(rows - 1));
+                for (k, &row) in rr.iter().enumerate() {
+                    for f in 0..d {
+                        xb[k * d + f] = _mm256_set1_ps(xq[row * d + f]);
+                    }
+                }
+                let q: [__m256; GROUP] = std::array::from_fn(|k| _mm256_set1_ps(qn[rr[k]]));
+                let mut s = [zero; GROUP];
+                let xbp = xb.as_ptr();
                 for j in (c0..c1).step_by(LANES) {
-                    let mut a = [zero; 4];
+                    let mut a = [zero; GROUP];
                     for f in 0..d {
                         // SAFETY: f * mp + j + LANES <= d * mp <= sv_t.len() (j + LANES <= mp), and
-                        // f < d for the query rows of length d.
+                        // k * d + f < GROUP * d = xb.len().
                         let col = _mm256_loadu_ps(sv.add(f * mp + j));
-                        for k in 0..4 {
-                            let v = _mm256_set1_ps(*x[k].add(f));
-                            a[k] = _mm256_add_ps(a[k], _mm256_mul_ps(v, col));
+                        for k in 0..GROUP {
+                            a[k] = _mm256_add_ps(a[k], _mm256_mul_ps(*xbp.add(k * d + f), col));
                         }
                     }
                     // SAFETY: j + LANES <= mp <= sv_norm.len() == coef32.len().
                     let sn = _mm256_loadu_ps(sn_all.add(j));
                     let co = _mm256_loadu_ps(co_all.add(j));
-                    for k in 0..4 {
+                    for k in 0..GROUP {
                         let dd = _mm256_sub_ps(_mm256_add_ps(q[k], sn), _mm256_mul_ps(two, a[k]));
                         let dd = _mm256_max_ps(dd, zero); // dd > 0 ? dd : 0
-                        s[k] = _mm256_add_ps(s[k], _mm256_mul_ps(co, exp_neg_avx2(_mm256_mul_ps(neg_g, dd))));
+                        s[k] = _mm256_add_ps(
+                            s[k],
+                            _mm256_mul_ps(co, exp_neg_avx2(_mm256_mul_ps(neg_g, dd))),
+                        );
                     }
                 }
-                for k in 0..4 {
+                for k in 0..GROUP {
                     if k == 0 || rr[k] != rr[k - 1] {
                         let mut lanes = [0f32; LANES];
                         _mm256_storeu_ps(lanes.as_mut_ptr(), s[k]);
@@ -654,9 +667,15 @@ unsafe fn exp_neg_avx2(x: std::arch::x86_64::__m256) -> std::arch::x86_64::__m25
     let x = _mm256_max_ps(_mm256_set1_ps(expf::LOW), x); // LOW > x ? LOW : x
     let x = _mm256_min_ps(_mm256_setzero_ps(), x); // 0 < x ? 0 : x
     let magic = _mm256_set1_ps(expf::MAGIC);
-    let t = _mm256_add_ps(_mm256_mul_ps(x, _mm256_set1_ps(std::f32::consts::LOG2_E)), magic);
+    let t = _mm256_add_ps(
+        _mm256_mul_ps(x, _mm256_set1_ps(std::f32::consts::LOG2_E)),
+        magic,
+    );
     let n = _mm256_sub_ps(t, magic);
-    let ni = _mm256_sub_epi32(_mm256_castps_si256(t), _mm256_set1_epi32(expf::MAGIC.to_bits() as i32));
+    let ni = _mm256_sub_epi32(
+        _mm256_castps_si256(t),
+        _mm256_set1_epi32(expf::MAGIC.to_bits() as i32),
+    );
     let r = _mm256_sub_ps(
         _mm256_sub_ps(x, _mm256_mul_ps(n, _mm256_set1_ps(expf::C1))),
         _mm256_mul_ps(n, _mm256_set1_ps(expf::C2)),
@@ -665,8 +684,14 @@ unsafe fn exp_neg_avx2(x: std::arch::x86_64::__m256) -> std::arch::x86_64::__m25
     for c in &expf::P[1..] {
         p = _mm256_add_ps(_mm256_mul_ps(p, r), _mm256_set1_ps(*c));
     }
-    let e = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(_mm256_mul_ps(p, r), r), r), _mm256_set1_ps(1.0));
-    let scale = _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_add_epi32(ni, _mm256_set1_epi32(127)), 23));
+    let e = _mm256_add_ps(
+        _mm256_add_ps(_mm256_mul_ps(_mm256_mul_ps(p, r), r), r),
+        _mm256_set1_ps(1.0),
+    );
+    let scale = _mm256_castsi256_ps(_mm256_slli_epi32(
+        _mm256_add_epi32(ni, _mm256_set1_epi32(127)),
+        23,
+    ));
     _mm256_mul_ps(e, scale)
 }
 
@@ -888,18 +913,21 @@ pub fn dense_to_nodes(row: &[f64]) -> Vec<SvmNode> {
         .collect()
 }
 
-/// Sparse libsvm rows (all k columns, 1-based) of standardised samples.
-fn nodes(x: &[f64], k: usize, rows: &[usize], sc: &Scaler) -> Vec<Vec<SvmNode>> {
+/// Standardised samples, dense row-major (what `nusvc::svm_train_dense` trains on).
+fn standardised(x: &[f64], k: usize, rows: &[usize], sc: &Scaler) -> Vec<f64> {
     rows.iter()
-        .map(|&i| {
-            (0..k)
-                .map(|c| SvmNode {
-                    index: c as i32 + 1,
-                    value: (x[i * k + c] - sc.mean[c]) / sc.std[c],
-                })
-                .collect()
-        })
+        .flat_map(|&i| (0..k).map(move |c| (x[i * k + c] - sc.mean[c]) / sc.std[c]))
         .collect()
+}
+
+/// libsvm's parameter check (nu feasible for both classes, ...) on labels alone: it reads the instances only
+/// for precomputed kernels, so they are left empty here.
+fn check_nu_svc(labels: &[f64], param: &SvmParameter) -> Result<()> {
+    let prob = SvmProblem {
+        labels: labels.to_vec(),
+        instances: vec![Vec::new(); labels.len()],
+    };
+    check_parameter(&prob, param).map_err(|e| invalid(format!("nu-SVC: {e}")))
 }
 
 fn nu_param(nu: f64, gamma: f64, opts: &SvmTrainOptions) -> SvmParameter {
@@ -927,15 +955,12 @@ fn fit_rows(
 ) -> Result<SvmModel> {
     let sc = Scaler::fit(x, k, rows)?;
     libsvm_rs::set_quiet(true);
-    let prob = SvmProblem {
-        labels: rows
-            .iter()
-            .map(|&i| if y[i] { 1.0 } else { -1.0 })
-            .collect(),
-        instances: nodes(x, k, rows, &sc),
-    };
-    check_parameter(&prob, param).map_err(|e| invalid(format!("nu-SVC: {e}")))?;
-    let m = svm_train(&prob, param);
+    let labels: Vec<f64> = rows
+        .iter()
+        .map(|&i| if y[i] { 1.0 } else { -1.0 })
+        .collect();
+    check_nu_svc(&labels, param)?;
+    let m = crate::nusvc::svm_train_dense(&standardised(x, k, rows, &sc), k, &labels, param);
     SvmModel::from_libsvm(&m, sc, names.to_vec(), (0.0, 0.0))
 }
 
@@ -1132,13 +1157,9 @@ pub fn train(
     };
     let t_fin = Instant::now();
     let sc = Scaler::fit(x, k, &used)?;
-    let prob = SvmProblem {
-        labels: labels_pm,
-        instances: nodes(x, k, &used, &sc),
-    };
     let param = nu_param(best_nu, best_gamma, opts);
-    check_parameter(&prob, &param).map_err(|e| invalid(format!("nu-SVC: {e}")))?;
-    let lm = svm_train(&prob, &param);
+    check_nu_svc(&labels_pm, &param)?;
+    let lm = crate::nusvc::svm_train_dense(&standardised(x, k, &used, &sc), k, &labels_pm, &param);
     let model = SvmModel::from_libsvm(&lm, sc, names, platt)?;
     let final_train_seconds = t_fin.elapsed().as_secs_f64();
     let report = CvReport {
@@ -1190,14 +1211,11 @@ pub fn libsvm_fit_standardised(
     if k == 0 || x_std.len() != y.len() * k {
         return Err(invalid("feature matrix does not match the labels"));
     }
-    let prob = SvmProblem {
-        labels: y.iter().map(|b| if *b { 1.0 } else { -1.0 }).collect(),
-        instances: x_std.chunks_exact(k).map(dense_to_nodes).collect(),
-    };
+    let labels: Vec<f64> = y.iter().map(|b| if *b { 1.0 } else { -1.0 }).collect();
     let param = nu_param(nu, gamma, &SvmTrainOptions::default());
-    check_parameter(&prob, &param).map_err(|e| invalid(format!("nu-SVC: {e}")))?;
+    check_nu_svc(&labels, &param)?;
     libsvm_rs::set_quiet(true);
-    Ok(svm_train(&prob, &param))
+    Ok(crate::nusvc::svm_train_dense(x_std, k, &labels, &param))
 }
 
 /// Data for tests and benchmarks (not part of the stable API).
@@ -1514,7 +1532,11 @@ mod tests {
                 // SAFETY: AVX2 and FMA checked above.
                 unsafe { m.decision_block_avx2(&xq, rows, &mut b) };
                 for (x, y) in a.iter().zip(&b) {
-                    assert_eq!(x.to_bits(), y.to_bits(), "case {case}, {rows} rows: {x} vs {y}");
+                    assert_eq!(
+                        x.to_bits(),
+                        y.to_bits(),
+                        "case {case}, {rows} rows: {x} vs {y}"
+                    );
                 }
             }
         }
