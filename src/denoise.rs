@@ -352,7 +352,7 @@ pub fn denoise_joints(s: &Samples, settings: &FilterSettings, only: Option<&[usi
         out
     };
     // Joints are independent: long takes use a second thread for half of them.
-    let cols: Vec<(usize, Vec<Vec3>)> = if n * joints.len() < 50_000 {
+    let cols: Vec<(usize, Vec<Vec3>)> = if n * joints.len() < 50_000 || !crate::par::parallel() {
         joints.iter().map(|&j| (j, filter_joint(j))).collect()
     } else {
         let (a, b) = joints.split_at(joints.len() / 2);
@@ -380,11 +380,15 @@ mod tests {
     use super::*;
 
     /// `denoise_joints` as it was before its inner loop was restructured (docs/benchmarks.md), kept verbatim as
-        /// the oracle the restructured loop must match bit for bit.
-        /// Detection needs 9 of a Kinect
+    /// the oracle the restructured loop must match bit for bit.
+    /// Detection needs 9 of a Kinect
     /// skeleton's 20-32 joints; the abf-paper mode still computes its per-frame sigma_t from every joint, as the
     /// paper defines it.
-    fn denoise_joints_reference(s: &Samples, settings: &FilterSettings, only: Option<&[usize]>) -> Vec<Vec3> {
+    fn denoise_joints_reference(
+        s: &Samples,
+        settings: &FilterSettings,
+        only: Option<&[usize]>,
+    ) -> Vec<Vec3> {
         let nj = s.n_joints;
         let n = s.len();
         let mut out = s.positions.clone();
@@ -393,8 +397,9 @@ mod tests {
         }
         let r = settings.radius.max(1);
         let mdt = s.median_dt().max(1e-9);
-        let present =
-            |i: usize, j: usize| s.state(i, j) != Tracking::Missing && geom::is_present(s.pos(i, j));
+        let present = |i: usize, j: usize| {
+            s.state(i, j) != Tracking::Missing && geom::is_present(s.pos(i, j))
+        };
 
         let joints: Vec<usize> = match only {
             Some(js) => js.iter().copied().filter(|j| *j < nj).collect(),
@@ -543,7 +548,8 @@ mod tests {
             let (a, b) = joints.split_at(joints.len() / 2);
             std::thread::scope(|sc| {
                 let h = sc.spawn(|| b.iter().map(|&j| (j, filter_joint(j))).collect::<Vec<_>>());
-                let mut v: Vec<(usize, Vec<Vec3>)> = a.iter().map(|&j| (j, filter_joint(j))).collect();
+                let mut v: Vec<(usize, Vec<Vec3>)> =
+                    a.iter().map(|&j| (j, filter_joint(j))).collect();
                 // A panic in the helper thread would be a bug; fall back to computing its joints here.
                 match h.join() {
                     Ok(rest) => v.extend(rest),
@@ -559,7 +565,6 @@ mod tests {
         }
         out
     }
-
 
     #[test]
     fn restructured_filter_is_bit_identical() {
@@ -593,7 +598,14 @@ mod tests {
                         ([f64::NAN; 3], Tracking::Missing)
                     } else {
                         let p = geom::add(base, [0.01 * uni(), 0.01 * uni(), 0.03 * uni()]);
-                        (p, if r < 0.15 { Tracking::Inferred } else { Tracking::Tracked })
+                        (
+                            p,
+                            if r < 0.15 {
+                                Tracking::Inferred
+                            } else {
+                                Tracking::Tracked
+                            },
+                        )
                     };
                     s.positions.push(p);
                     s.tracking.push(st);
@@ -608,7 +620,10 @@ mod tests {
                     };
                     let only: Vec<usize> = (0..nj).step_by(2).collect();
                     for o in [None, Some(&only[..])] {
-                        let (a, b) = (denoise_joints(&s, &set, o), denoise_joints_reference(&s, &set, o));
+                        let (a, b) = (
+                            denoise_joints(&s, &set, o),
+                            denoise_joints_reference(&s, &set, o),
+                        );
                         for (k, (p, q)) in a.iter().zip(&b).enumerate() {
                             assert!(
                                 p.iter().zip(q).all(|(x, y)| x.to_bits() == y.to_bits()),

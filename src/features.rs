@@ -394,7 +394,7 @@ pub fn compute(
         }
         out
     };
-    let out = if n < 2000 {
+    let out = if n < 2000 || !crate::par::parallel() {
         [foot_rows(0), foot_rows(1)]
     } else {
         std::thread::scope(|sc| {
@@ -424,7 +424,9 @@ mod tests {
         let mut t = vec![0.0];
         let mut state = 7u64;
         for _ in 0..3000 {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             let step = [0.003, 0.0333, 0.067, 0.1, 0.2, 0.032, 0.0335][(state >> 33) as usize % 7];
             t.push(t[t.len() - 1] + step);
         }

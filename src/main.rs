@@ -496,11 +496,15 @@ fn cmd_detect(a: DetectArgs) -> Result<()> {
     let ro = read_options(&a.read)?;
     // The model is parsed while the first take is read (they are independent, and parsing the embedded
     // model's JSON is a few percent of `detect` on a long take). A model error is still the one reported.
-    let (model, first) = std::thread::scope(|sc| {
-        let h = sc.spawn(|| load_model(&a.model));
-        let first = a.takes.first().map(|p| take::read(p, &ro));
-        (h.join().unwrap_or_else(|_| load_model(&a.model)), first)
-    });
+    let (model, first) = if footplant::par::parallel() {
+        std::thread::scope(|sc| {
+            let h = sc.spawn(|| load_model(&a.model));
+            let first = a.takes.first().map(|p| take::read(p, &ro));
+            (h.join().unwrap_or_else(|_| load_model(&a.model)), first)
+        })
+    } else {
+        (load_model(&a.model), None)
+    };
     let model = model?;
     let mut first = first;
     let mut seg = model.segments;

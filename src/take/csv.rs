@@ -308,14 +308,20 @@ fn push_row<'r>(
 ) -> Result<()> {
     let ws = |c: usize| get(c).unwrap_or(b"").iter().all(u8::is_ascii_whitespace);
     // Fields up to the last one that is not blank (a trailing comma gives an empty last field).
-    let used = (0..n_fields).rposition(|c| !ws(c)).map(|i| i + 1).unwrap_or(0);
+    let used = (0..n_fields)
+        .rposition(|c| !ws(c))
+        .map(|i| i + 1)
+        .unwrap_or(0);
     if used == 0 {
         return Ok(());
     }
     if used != cols.width {
         return Err(Error::format(
             Location::line(line),
-            format!("ragged row: {used} fields where the header has {}", cols.width),
+            format!(
+                "ragged row: {used} fields where the header has {}",
+                cols.width
+            ),
         ));
     }
     let header = cols.header;
@@ -365,7 +371,8 @@ fn push_row<'r>(
                 message: "time is empty or not finite".into(),
             });
         }
-        out.times.push(if u == TimeUnit::Ms { t / 1000.0 } else { t });
+        out.times
+            .push(if u == TimeUnit::Ms { t / 1000.0 } else { t });
     }
     if let Some(f) = cols.floor_cols {
         let v = [
@@ -465,10 +472,12 @@ fn push_fast(cols: &RowColumns, vals: &[f64], nj: usize, line: usize, out: &mut 
         });
     }
     if let Some((t, u)) = time {
-        out.times.push(if u == TimeUnit::Ms { t / 1000.0 } else { t });
+        out.times
+            .push(if u == TimeUnit::Ms { t / 1000.0 } else { t });
     }
     if cols.floor_cols.is_some() {
-        out.floors.push([vals[k], vals[k + 1], vals[k + 2], vals[k + 3]]);
+        out.floors
+            .push([vals[k], vals[k + 1], vals[k + 2], vals[k + 3]]);
     }
     out.lines.push(line);
     true
@@ -603,7 +612,7 @@ fn parse_rows(bytes: &[u8], fast: bool) -> Result<RawTake> {
         // Rows are independent: a long file's second half is read on a second thread, into its own vectors
         // appended after the first half's. The first error in file order is the one reported, as when reading
         // in one go (the first half's if it has one).
-        if ranges.len() >= PARALLEL_ROWS {
+        if ranges.len() >= PARALLEL_ROWS && crate::par::parallel() {
             let (first, second) = ranges.split_at(ranges.len() / 2);
             let (a, b) = std::thread::scope(|sc| {
                 let h = sc.spawn(|| {
@@ -775,7 +784,10 @@ mod tests {
     }
 
     fn check_same(bytes: &[u8]) {
-        let (fast, slow) = (summary(parse_rows(bytes, true)), summary(parse_rows(bytes, false)));
+        let (fast, slow) = (
+            summary(parse_rows(bytes, true)),
+            summary(parse_rows(bytes, false)),
+        );
         assert!(
             fast == slow,
             "{:?}\nfast: {fast}\nslow: {slow}",
@@ -830,7 +842,12 @@ mod tests {
                 let row = if bad.contains(&i) {
                     format!("{},1,x,3,2,4,5,6\r\n", 33 * i)
                 } else {
-                    format!("{},{}.25,-0.{i:06},3e-2,{},, 5 ,6\r\n", 33 * i, i % 7, i % 3)
+                    format!(
+                        "{},{}.25,-0.{i:06},3e-2,{},, 5 ,6\r\n",
+                        33 * i,
+                        i % 7,
+                        i % 3
+                    )
                 };
                 d.extend_from_slice(row.as_bytes());
                 if i % 1000 == 7 {
@@ -839,7 +856,11 @@ mod tests {
             }
             d
         };
-        for bad in [&[][..], &[2 * PARALLEL_ROWS][..], &[100, 2 * PARALLEL_ROWS][..]] {
+        for bad in [
+            &[][..],
+            &[2 * PARALLEL_ROWS][..],
+            &[100, 2 * PARALLEL_ROWS][..],
+        ] {
             check_same(&long(bad));
         }
         // Every real CSV take in the shared data folder, when present.
@@ -863,7 +884,10 @@ mod tests {
             }
         }
         if n == 0 {
-            eprintln!("no CSV files under {}: real-data comparison skipped", root.display());
+            eprintln!(
+                "no CSV files under {}: real-data comparison skipped",
+                root.display()
+            );
         }
     }
 

@@ -5,8 +5,8 @@
 
 /// Powers of ten exactly representable as f64 (10^22 < 2^53 * 2^22 is the largest).
 const POW10: [f64; 23] = [
-    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18,
-    1e19, 1e20, 1e21, 1e22,
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
 /// `parse_cell` for the common case: a plain decimal (`-0.02725028`, `37097008.0672`, `1e-3`) whose digits fit
@@ -42,7 +42,8 @@ impl<'a> Records<'a> {
     /// The next record: (its line, its bytes without the terminator).
     #[cfg(test)]
     pub fn next_record(&mut self) -> Option<(usize, &'a [u8])> {
-        self.next_range().map(|(line, a, b)| (line, &self.bytes[a..b]))
+        self.next_range()
+            .map(|(line, a, b)| (line, &self.bytes[a..b]))
     }
 
     /// [`Records::next_record`] as (line, start, end) offsets into the bytes; `end` is the terminator's offset
@@ -88,7 +89,17 @@ impl<'a> Records<'a> {
     }
 }
 
-const POW10_U64: [u64; 9] = [1, 10, 100, 1000, 10_000, 100_000, 1_000_000, 10_000_000, 100_000_000];
+const POW10_U64: [u64; 9] = [
+    1,
+    10,
+    100,
+    1000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+];
 
 /// The value of eight decimal digits held as byte values 0..=9, first digit in the lowest byte (Lemire's SWAR
 /// conversion).
@@ -266,12 +277,16 @@ mod tests {
     use super::*;
 
     fn slow(s: &[u8]) -> Option<f64> {
-        std::str::from_utf8(s).ok().and_then(crate::take::csv::parse_cell)
+        std::str::from_utf8(s)
+            .ok()
+            .and_then(crate::take::csv::parse_cell)
     }
 
     fn same(s: &[u8]) {
         if let Some(v) = parse_f64(s) {
-            let w = slow(s).unwrap_or_else(|| panic!("{:?} parsed fast, not slow", String::from_utf8_lossy(s)));
+            let w = slow(s).unwrap_or_else(|| {
+                panic!("{:?} parsed fast, not slow", String::from_utf8_lossy(s))
+            });
             assert!(
                 v.to_bits() == w.to_bits() || (v.is_nan() && w.is_nan()),
                 "{:?}: {v:e} vs {w:e}",
@@ -283,12 +298,55 @@ mod tests {
     #[test]
     fn fast_numbers_equal_std_parse() {
         for s in [
-            "0", "-0", "+0", "1", "-1", "0.5", ".5", "5.", "-.5", " 1.25 ", "\t3\t", "", "  ", "1e3", "1E-3",
-            "-2.5e+2", "37097008.0672", "-0.02725028", "3.284429", "9007199254740992", "9007199254740993",
-            "1e22", "1e23", "1e-22", "1e-23", "0.000000000000000000001", "123456789012345678",
-            "1234567890123456789", "12345678901234567890", "00000000000000000000001.5", "1.", "e5", ".", "-",
-            "+", "1e", "1e+", "1x", "nan", "inf", "-inf", "NaN", "1,5", "1 2", "0x10", "1_000", "١",
-            "\u{b}1", "1e99999",
+            "0",
+            "-0",
+            "+0",
+            "1",
+            "-1",
+            "0.5",
+            ".5",
+            "5.",
+            "-.5",
+            " 1.25 ",
+            "\t3\t",
+            "",
+            "  ",
+            "1e3",
+            "1E-3",
+            "-2.5e+2",
+            "37097008.0672",
+            "-0.02725028",
+            "3.284429",
+            "9007199254740992",
+            "9007199254740993",
+            "1e22",
+            "1e23",
+            "1e-22",
+            "1e-23",
+            "0.000000000000000000001",
+            "123456789012345678",
+            "1234567890123456789",
+            "12345678901234567890",
+            "00000000000000000000001.5",
+            "1.",
+            "e5",
+            ".",
+            "-",
+            "+",
+            "1e",
+            "1e+",
+            "1x",
+            "nan",
+            "inf",
+            "-inf",
+            "NaN",
+            "1,5",
+            "1 2",
+            "0x10",
+            "1_000",
+            "١",
+            "\u{b}1",
+            "1e99999",
         ] {
             same(s.as_bytes());
         }
@@ -344,7 +402,9 @@ mod tests {
             let mut s = state;
             let line: Vec<u8> = (0..n)
                 .map(|_| {
-                    s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    s = s
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
                     alphabet[(s >> 33) as usize % alphabet.len()]
                 })
                 .chain(*b"\n1234567890")
@@ -352,7 +412,9 @@ mod tests {
             let end = n;
             let cell_end = memchr::memchr(b',', &line[..end]).unwrap_or(end);
             let whole = parse_f64(&line[..cell_end]);
-            let at = parse_at(&line, 0, end).filter(|&(_, q)| q == cell_end).map(|(v, _)| v);
+            let at = parse_at(&line, 0, end)
+                .filter(|&(_, q)| q == cell_end)
+                .map(|(v, _)| v);
             assert_eq!(
                 whole.map(f64::to_bits),
                 at.map(f64::to_bits),
@@ -424,7 +486,9 @@ mod tests {
             let mut s = state;
             let data: Vec<u8> = (0..n)
                 .map(|_| {
-                    s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    s = s
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
                     alphabet[(s >> 33) as usize % alphabet.len()]
                 })
                 .collect();
