@@ -710,9 +710,13 @@ fn mask_calibration_first_frame(
             .fold(0.0, f64::max)
     };
     let first = step(0);
+    // The typical step (every frame's largest joint motion, a median) only matters when the first is large.
+    if first <= 0.25 {
+        return;
+    }
     let mut rest: Vec<f64> = (1..nf - 1).map(step).collect();
     let typical = geom::median(&mut rest).unwrap_or(0.0);
-    if first > 0.25 && first > 10.0 * typical {
+    if first > 10.0 * typical {
         for j in 0..nj {
             positions[j] = [f64::NAN; 3];
             tracking[j] = Tracking::Missing;
