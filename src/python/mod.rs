@@ -115,6 +115,15 @@ fn positions_in(a: &Bound<'_, PyAny>) -> PyResult<(usize, usize, Vec<Vec3>)> {
                 "positions must have shape (frames, joints, 3), got ({nf}, {nj}, {k})"
             )));
         }
+        // The one copy into the engine's layout: straight from the buffer when it is C-contiguous (the usual
+        // case), element by element otherwise (any strides, Fortran order, views).
+        if let Some(s) = v.as_slice() {
+            let out = s
+                .chunks_exact(3)
+                .map(|c| [c[0].into(), c[1].into(), c[2].into()])
+                .collect();
+            return Ok((nf, nj, out));
+        }
         let mut out = Vec::with_capacity(nf * nj);
         for f in 0..nf {
             for j in 0..nj {
