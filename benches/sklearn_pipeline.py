@@ -1134,25 +1134,39 @@ def cmd_bench(a):
     fp_cmd = [a.footplant, "detect", a.take, "-o", fp_out, "-q"] + extra
     fp_dual_cmd = [a.footplant, "detect", a.take, "-o", fp_dual_out, "-q", "--method", "dual"] + extra
 
+    import resource
+
+    cpu_of = {}
+
     def run_proc(cmd):
+        # Wall time, and the child's CPU time (user + system, all its threads) from its rusage: on a shared
+        # machine wall time carries the other sessions' load, CPU time much less.
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t = time.perf_counter()
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-        return time.perf_counter() - t
+        wall = time.perf_counter() - t
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu_of[id(cmd)] = cpu_of.get(id(cmd), []) + [r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime]
+        return wall
 
     # One untimed warm-up of each (page cache, CPU frequency), then N alternating timed runs.
     run_proc(fp_cmd)
     run_proc(fp_dual_cmd)
     detect(a.take, model, py_out)
-    fp, fp_dual, py = [], [], []
+    cpu_of.clear()
+    fp, fp_dual, py, py_cpu = [], [], [], []
     stage_runs = []
     for _ in range(a.runs):
         fp.append(run_proc(fp_cmd))
         st = {}
+        c = time.process_time()
         t = time.perf_counter()
         detect(a.take, model, py_out, st)
         py.append(time.perf_counter() - t)
+        py_cpu.append(time.process_time() - c)
         stage_runs.append(st)
         fp_dual.append(run_proc(fp_dual_cmd))
+    fp_cpu, fp_dual_cpu = cpu_of[id(fp_cmd)], cpu_of[id(fp_dual_cmd)]
     stages = {k: _median([s[k] for s in stage_runs]) for k in stage_runs[0]}
     # Predict only: scaler + decision_function on this take's feature rows (both feet), then one foot.
     take = read_take(a.take)
@@ -1188,6 +1202,14 @@ def cmd_bench(a):
         "median_footplant_dual_s": _median(fp_dual),
         "median_sklearn_s": _median(py),
         "ratio": _median(py) / _median(fp),
+        "footplant_detect_cpu_s": fp_cpu,
+        "footplant_detect_dual_cpu_s": fp_dual_cpu,
+        "sklearn_pipeline_cpu_s": py_cpu,
+        "median_footplant_cpu_s": _median(fp_cpu),
+        "median_footplant_dual_cpu_s": _median(fp_dual_cpu),
+        "median_sklearn_cpu_s": _median(py_cpu),
+        "cpu_ratio": _median(py_cpu) / _median(fp_cpu),
+        "load_average": os.getloadavg(),
         "sklearn_stages_median_s": stages,
         "sklearn_predict_both_feet_s": _median(pred_both),
         "sklearn_predict_one_foot_s": _median(pred_one),
@@ -1221,6 +1243,13 @@ def cmd_bench(a):
     ):
         print(f"  {label:44s} median {1e3 * res[key]:8.1f} ms  {us(res[key]):6.2f} us/frame")
     print(f"  ratio sklearn / footplant: {res['ratio']:.1f}x")
+    print(
+        "  CPU time (user + system, all threads), medians: footplant"
+        f" {1e3 * res['median_footplant_cpu_s']:.1f} ms"
+        f" (--method dual {1e3 * res['median_footplant_dual_cpu_s']:.1f} ms), sklearn pipeline"
+        f" {1e3 * res['median_sklearn_cpu_s']:.1f} ms: ratio {res['cpu_ratio']:.1f}x"
+        f" (load average {res['load_average'][0]:.1f})"
+    )
     print("  sklearn stages (median):", ", ".join(f"{k} {v * 1e3:.1f} ms" for k, v in stages.items()))
     print(
         f"  sklearn predict only ({res['sklearn_n_sv']} SVs): both feet ({2 * res['samples']} rows) "
