@@ -496,14 +496,27 @@ fn cmd_detect(a: DetectArgs) -> Result<()> {
     let ro = read_options(&a.read)?;
     // The model is parsed while the first take is read (they are independent, and parsing the embedded
     // model's JSON is a few percent of `detect` on a long take). A model error is still the one reported.
+    // Without --model and --method knn, the embedded model's KNN reference set is never read: it is skipped
+    // unparsed (most of the model's JSON), and parsed after all if the model's own default method is KNN.
+    let wanted = a.method.map(method);
+    let load = || match (&a.model, wanted) {
+        (None, m) if m != Some(Method::Knn) => Model::embedded_without_knn().and_then(|m| {
+            if m.default_method == Method::Knn && wanted.is_none() {
+                Model::embedded()
+            } else {
+                Ok(m)
+            }
+        }),
+        _ => load_model(&a.model),
+    };
     let (model, first) = if footplant::par::parallel() {
         std::thread::scope(|sc| {
-            let h = sc.spawn(|| load_model(&a.model));
+            let h = sc.spawn(load);
             let first = a.takes.first().map(|p| take::read(p, &ro));
-            (h.join().unwrap_or_else(|_| load_model(&a.model)), first)
+            (h.join().unwrap_or_else(|_| load()), first)
         })
     } else {
-        (load_model(&a.model), None)
+        (load(), None)
     };
     let model = model?;
     let mut first = first;

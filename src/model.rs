@@ -67,6 +67,30 @@ pub struct Model {
     pub provenance: Provenance,
 }
 
+/// [`Model`] with its KNN reference set skipped unparsed (for [`Model::embedded_without_knn`]). The fields
+/// and their attributes are Model's (test `embedded_without_knn_is_the_model_but_its_knn`).
+#[derive(Deserialize)]
+struct ModelSansKnn {
+    format: String,
+    version: u32,
+    feature_set: FeatureSet,
+    feature_version: u32,
+    filter: FilterSettings,
+    segments: SegmentSettings,
+    #[serde(default)]
+    smoothing: crate::smooth::Smoothing,
+    #[serde(default)]
+    height_gate_m: Option<f64>,
+    default_method: Method,
+    thresholds: Thresholds,
+    #[serde(default)]
+    #[allow(dead_code)]
+    knn: Option<serde::de::IgnoredAny>,
+    #[serde(default)]
+    svm: Option<crate::svm::SvmModel>,
+    provenance: Provenance,
+}
+
 impl Default for Model {
     fn default() -> Self {
         Model {
@@ -192,6 +216,40 @@ impl Model {
         })
     }
 
+    /// The embedded model without its KNN reference set (`knn` None), for detection by any other method: the
+    /// reference set is four fifths of the model's JSON, and parsing it was most of a short take's `detect`
+    /// (docs/benchmarks.md). Everything else is parsed and checked as in [`Model::embedded`].
+    pub fn embedded_without_knn() -> Result<Model> {
+        match serde_json::from_str::<ModelSansKnn>(DEFAULT_MODEL_JSON) {
+            Ok(m) if m.format == MODEL_FORMAT && m.version == MODEL_VERSION => {
+                let at = Location {
+                    path: Some("<embedded default model>".into()),
+                    ..Default::default()
+                };
+                Model::checked(
+                    Model {
+                        format: m.format,
+                        version: m.version,
+                        feature_set: m.feature_set,
+                        feature_version: m.feature_version,
+                        filter: m.filter,
+                        segments: m.segments,
+                        smoothing: m.smoothing,
+                        height_gate_m: m.height_gate_m,
+                        default_method: m.default_method,
+                        thresholds: m.thresholds,
+                        knn: None,
+                        svm: m.svm,
+                        provenance: m.provenance,
+                    },
+                    at,
+                )
+            }
+            // Whatever is wrong, the full load says it.
+            _ => Model::embedded(),
+        }
+    }
+
     pub fn to_json(&self) -> String {
         // Compact: a model holds thousands of support-vector and KNN numbers, one per line when pretty-printed.
         serde_json::to_string(self).unwrap_or_default() + "\n"
@@ -211,6 +269,20 @@ mod tests {
         );
         assert_eq!(m.version, MODEL_VERSION);
         assert!(!m.provenance.command.is_empty());
+    }
+
+    #[test]
+    fn embedded_without_knn_is_the_model_but_its_knn() {
+        let full = Model::embedded().unwrap();
+        let lean = Model::embedded_without_knn().unwrap();
+        assert!(lean.knn.is_none());
+        assert_eq!(
+            Model {
+                knn: None,
+                ..full
+            },
+            lean
+        );
     }
 
     #[test]
