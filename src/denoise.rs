@@ -352,7 +352,7 @@ pub fn denoise_joints(s: &Samples, settings: &FilterSettings, only: Option<&[usi
         out
     };
     // Joints are independent: long takes use a second thread for half of them.
-    let cols: Vec<(usize, Vec<Vec3>)> = if n * joints.len() < 50_000 {
+    let cols: Vec<(usize, Vec<Vec3>)> = if n * joints.len() < 50_000 || !crate::par::parallel() {
         joints.iter().map(|&j| (j, filter_joint(j))).collect()
     } else {
         let (a, b) = joints.split_at(joints.len() / 2);

@@ -437,7 +437,7 @@ pub fn compute(
         }
         out
     };
-    let out = if n < 2000 {
+    let out = if n < 2000 || !crate::par::parallel() {
         [foot_rows(0), foot_rows(1)]
     } else {
         std::thread::scope(|sc| {

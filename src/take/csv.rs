@@ -612,7 +612,7 @@ fn parse_rows(bytes: &[u8], fast: bool) -> Result<RawTake> {
         // Rows are independent: a long file's second half is read on a second thread, into its own vectors
         // appended after the first half's. The first error in file order is the one reported, as when reading
         // in one go (the first half's if it has one).
-        if ranges.len() >= PARALLEL_ROWS {
+        if ranges.len() >= PARALLEL_ROWS && crate::par::parallel() {
             let (first, second) = ranges.split_at(ranges.len() / 2);
             let (a, b) = std::thread::scope(|sc| {
                 let h = sc.spawn(|| {
