@@ -87,6 +87,9 @@ impl Default for Model {
     }
 }
 
+/// Largest filter window radius a model may ask for, in samples (the shipped model uses 3; 256 is 2 s at 120 Hz).
+pub const MAX_FILTER_RADIUS: usize = 256;
+
 impl Model {
     /// Parse and validate model JSON. `origin` names the file in messages.
     pub fn from_json(text: &str, origin: &str) -> Result<Model> {
@@ -154,6 +157,40 @@ impl Model {
                 at: at(),
                 message: "model has non-finite settings".into(),
             });
+        }
+        // Settings that are finite but out of range: the filter's cost grows with its radius (a corrupt
+        // radius of 10^8 samples kept detection of a 24-frame take busy past 30 s, and the work grows with frames x
+        // radius), and negative weights or times mean nothing.
+        let bad = |what: &str, v: String| Error::Model {
+            at: at(),
+            message: format!("model setting {what} = {v} is out of range"),
+        };
+        if m.filter.radius > MAX_FILTER_RADIUS {
+            return Err(bad(
+                &format!("filter.radius (at most {MAX_FILTER_RADIUS} samples)"),
+                m.filter.radius.to_string(),
+            ));
+        }
+        if !(0.0..=1.0).contains(&m.filter.inferred_weight) {
+            return Err(bad(
+                "filter.inferred_weight (0 to 1)",
+                m.filter.inferred_weight.to_string(),
+            ));
+        }
+        if !(m.smoothing.switch_time_s.is_finite() && m.smoothing.switch_time_s >= 0.0) {
+            return Err(bad(
+                "smoothing.switch_time_s (seconds, 0 or more)",
+                m.smoothing.switch_time_s.to_string(),
+            ));
+        }
+        if m.segments.min_plant_s < 0.0 || m.segments.max_gap_s < 0.0 {
+            return Err(bad(
+                "segments (seconds, 0 or more)",
+                format!("{:?}", (m.segments.min_plant_s, m.segments.max_gap_s)),
+            ));
+        }
+        if let Some(g) = m.height_gate_m.filter(|g| !g.is_finite()) {
+            return Err(bad("height_gate_m", g.to_string()));
         }
         Ok(m)
     }

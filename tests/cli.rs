@@ -650,6 +650,11 @@ fn malformed_cases() -> Vec<Case> {
         ("model_v99", v.to_string(), "{model}: model file version 99; this footplant (v0.1.0) reads version 1: retrain it with `footplant train`"),
         ("model_truncated", model[..model.len() / 2].to_string(), "{model}, line 1, column 315285: not a valid model file (corrupt or truncated JSON: EOF while parsing a value)"),
         ("model_other_format", r#"{"format": "something-else", "version": 1}"#.to_string(), "{model}: not a footplant model (format tag Some(\"something-else\"), expected \"footplant-model\")"),
+        ("model_huge_radius", {
+            let mut h: serde_json::Value = serde_json::from_str(model).unwrap();
+            h["filter"]["radius"] = serde_json::json!(100_000_000);
+            h.to_string()
+        }, "{model}: model setting filter.radius (at most 256 samples) = 100000000 is out of range"),
         ("model_empty", String::new(), "{model}, line 1, column 0: not a valid model file (corrupt or truncated JSON: EOF while parsing a value)"),
     ] {
         cases.push(Case {
