@@ -140,6 +140,28 @@ impl Model {
                 message: format!("model uses feature definitions v{}, this footplant computes v{FEATURE_VERSION}; retrain it", m.feature_version),
             });
         }
+        // The SVM names its input columns; they must be the feature set's, in order. Checked here rather than
+        // at the first detection, so the error names the model file.
+        if let Some(svm) = &m.svm {
+            let want = m.feature_set.names();
+            let have: Vec<&str> = svm.features().iter().map(String::as_str).collect();
+            if let Some(i) = (0..want.len().max(have.len())).find(|&i| want.get(i) != have.get(i)) {
+                let name = |v: Option<&str>| match v {
+                    Some(s) => format!("'{}'", crate::error::shown(s)),
+                    None => "missing".into(),
+                };
+                return Err(Error::Model {
+                    at: at(),
+                    message: format!(
+                        "the SVM's features do not match feature set '{}': feature {} is {}, expected {}",
+                        m.feature_set.name(),
+                        i + 1,
+                        name(have.get(i).copied()),
+                        name(want.get(i).copied())
+                    ),
+                });
+            }
+        }
         let t = &m.thresholds;
         if ![
             t.height_m,
