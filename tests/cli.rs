@@ -512,7 +512,7 @@ struct Case {
     name: &'static str,
     contents: Vec<u8>,
     model: Option<Vec<u8>>,
-    expect: &'static str,
+    expect: String,
 }
 
 fn case(name: &'static str, contents: impl Into<Vec<u8>>, expect: &'static str) -> Case {
@@ -520,7 +520,7 @@ fn case(name: &'static str, contents: impl Into<Vec<u8>>, expect: &'static str) 
         name,
         contents: contents.into(),
         model: None,
-        expect,
+        expect: expect.to_string(),
     }
 }
 
@@ -647,15 +647,15 @@ fn malformed_cases() -> Vec<Case> {
     let mut v: serde_json::Value = serde_json::from_str(model).unwrap();
     v["version"] = serde_json::json!(99);
     for (name, m, expect) in [
-        ("model_v99", v.to_string(), "{model}: model file version 99; this footplant (v0.1.0) reads version 1: retrain it with `footplant train`"),
-        ("model_truncated", model[..model.len() / 2].to_string(), "{model}, line 1, column 315285: not a valid model file (corrupt or truncated JSON: EOF while parsing a value)"),
-        ("model_other_format", r#"{"format": "something-else", "version": 1}"#.to_string(), "{model}: not a footplant model (format tag Some(\"something-else\"), expected \"footplant-model\")"),
+        ("model_v99", v.to_string(), format!("{{model}}: model file version 99; this footplant (v{}) reads version 1: retrain it with `footplant train`", env!("CARGO_PKG_VERSION"))),
+        ("model_truncated", model[..model.len() / 2].to_string(), format!("{{model}}, line 1, column {}: not a valid model file (corrupt or truncated JSON: EOF while parsing a value)", model.len() / 2)),
+        ("model_other_format", r#"{"format": "something-else", "version": 1}"#.to_string(), "{model}: not a footplant model (format tag Some(\"something-else\"), expected \"footplant-model\")".to_string()),
         ("model_huge_radius", {
             let mut h: serde_json::Value = serde_json::from_str(model).unwrap();
             h["filter"]["radius"] = serde_json::json!(100_000_000);
             h.to_string()
-        }, "{model}: model setting filter.radius (at most 256 samples) = 100000000 is out of range"),
-        ("model_empty", String::new(), "{model}, line 1, column 0: not a valid model file (corrupt or truncated JSON: EOF while parsing a value)"),
+        }, "{model}: model setting filter.radius (at most 256 samples) = 100000000 is out of range".to_string()),
+        ("model_empty", String::new(), "{model}, line 1, column 0: not a valid model file (corrupt or truncated JSON: EOF while parsing a value)".to_string()),
     ] {
         cases.push(Case {
             name,
