@@ -50,8 +50,9 @@ for n in "${sizes[@]}"; do
       { echo "$verb failed:"; tail -5 "$dir/time_${verb}_$n.txt"; continue; }
     rss=$(awk -F': ' '/Maximum resident set size/ { print $2 }' "$dir/time_${verb}_$n.txt")
     wall=$(awk -F': ' '/Elapsed \(wall clock\)/ { print $2 }' "$dir/time_${verb}_$n.txt")
-    awk -v v="$verb" -v n="$n" -v r="$rss" -v w="$wall" 'BEGIN {
-      printf "%-6s %8d frames: wall %s, peak RSS %.0f MiB = %.0f bytes/frame\n", v, n, w, r / 1024, r * 1024 / n }'
+    user=$(awk -F': ' '/User time/ { print $2 }' "$dir/time_${verb}_$n.txt")
+    awk -v v="$verb" -v n="$n" -v r="$rss" -v w="$wall" -v u="$user" 'BEGIN {
+      printf "%-6s %8d frames: wall %s, user %.1f s, peak RSS %.0f MiB = %.0f bytes/frame\n", v, n, w, u, r / 1024, r * 1024 / n }'
     rm -f "$out"
   done
 done
