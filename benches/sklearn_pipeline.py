@@ -513,8 +513,19 @@ EXTENDED_V2 = PAPER + [
     "toe_speed_wide",
     "ankle_speed_wide",
 ]
-KNOWN = {1: EXTENDED_V1, 2: EXTENDED_V2}
-COLUMNS = set(EXTENDED_V1) | set(EXTENDED_V2)  # a model may use any subset, in any order
+# v3 (src/features.rs FEATURE_VERSION 3) adds eight windowed context columns to v2's (32 columns).
+EXTENDED_V3 = EXTENDED_V2 + [
+    "ankle_height_min",
+    "toe_height_med",
+    "ankle_height_med",
+    "toe_speed_wide2",
+    "ankle_speed_wide2",
+    "ankle_speed_med",
+    "toe_height_max",
+    "ankle_height_max",
+]
+KNOWN = {1: EXTENDED_V1, 2: EXTENDED_V2, 3: EXTENDED_V3}
+COLUMNS = set(EXTENDED_V1) | set(EXTENDED_V3)  # a model may use any subset, in any order
 
 
 def _dot(a, b):
@@ -613,9 +624,25 @@ def features(times, pos, roles, normal, d, names=EXTENDED_V2):
     lat = _normalize(hip_axis - np.outer(hip_axis @ up, up))
     fwd = np.cross(up, lat)
     want = set(names)
-    if any(c in want for c in ("toe_height_min", "toe_speed_med", "toe_speed_wide", "ankle_speed_wide")):
-        w1 = _time_windows(times, 0.1)
-        w2 = _time_windows(times, 0.067)
+    # Time windows of the v2/v3 context columns (src/features.rs `windows`): +-0.1, 0.067, 0.133, 0.2 s.
+    w1 = _time_windows(times, 0.1)
+    w2 = _time_windows(times, 0.067)
+    w133 = _time_windows(times, 0.133)
+    w200 = _time_windows(times, 0.2)
+
+    def wmin(v, w):
+        return _gather(v, *w, np.inf)[0].min(axis=1)
+
+    def wmax(v, w):
+        return _gather(v, *w, -np.inf)[0].max(axis=1)
+
+    def wide(p, w):
+        a, b = w[0], w[1] - 1
+        dt = times[b] - times[a]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            v = np.linalg.norm(p[b] - p[a], axis=1) / dt / leg
+        return np.where(dt > 0, v, 0.0)
+
     out = []
     for fi, (hip, knee, ankle, toe) in enumerate(feet):
         toe_v = _speeds(times, toe)
@@ -654,17 +681,28 @@ def features(times, pos, roles, normal, d, names=EXTENDED_V2):
                 med[i] = np.median(toe_speed[max(i - 2, 0) : min(i + 2, n - 1) + 1])
             col["toe_speed_med5"] = med
         if "toe_height_min" in want:  # v2: within 0.1 s either side
-            g, _ = _gather(toe_rel[fi], *w1, np.inf)
-            col["toe_height_min"] = g.min(axis=1)
+            col["toe_height_min"] = wmin(toe_rel[fi], w1)
         if "toe_speed_med" in want:  # v2: median within 0.067 s either side
             col["toe_speed_med"] = _window_median(toe_speed, *w2)
         if "toe_speed_wide" in want or "ankle_speed_wide" in want:
-            a, b = w2[0], w2[1] - 1
-            dt = times[b] - times[a]
-            for name, p in (("toe_speed_wide", toe), ("ankle_speed_wide", ankle)):
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    v = np.linalg.norm(p[b] - p[a], axis=1) / dt / leg
-                col[name] = np.where(dt > 0, v, 0.0)
+            col["toe_speed_wide"] = wide(toe, w2)
+            col["ankle_speed_wide"] = wide(ankle, w2)
+        # v3: more context over the same kind of windows.
+        if "ankle_height_min" in want:
+            col["ankle_height_min"] = wmin(ank_rel[fi], w1)
+        if "toe_height_med" in want:
+            col["toe_height_med"] = _window_median(toe_rel[fi], *w1)
+        if "ankle_height_med" in want:
+            col["ankle_height_med"] = _window_median(ank_rel[fi], *w1)
+        if "toe_speed_wide2" in want or "ankle_speed_wide2" in want:
+            col["toe_speed_wide2"] = wide(toe, w133)
+            col["ankle_speed_wide2"] = wide(ankle, w133)
+        if "ankle_speed_med" in want:
+            col["ankle_speed_med"] = _window_median(np.linalg.norm(ank_v, axis=1), *w2)
+        if "toe_height_max" in want:
+            col["toe_height_max"] = wmax(toe_rel[fi], w200)
+        if "ankle_height_max" in want:
+            col["ankle_height_max"] = wmax(ank_rel[fi], w200)
         X = np.column_stack([col[c] for c in names])
         X[~np.isfinite(X)] = 0.0
         out.append(X)
@@ -691,7 +729,7 @@ def sigmoid_predict(h, a, b):
     return np.where(fapb >= 0, e / (1.0 + e), 1.0 / (1.0 + e))
 
 
-def viterbi(p, times, switch_time_s):
+def viterbi(p, times, switch_time_s, threshold=0.5):
     """src/smooth.rs: two-state HMM (planted / not) decoded by Viterbi; switching chance 1 - exp(-dt / tau).
     Sequential by nature, so a Python loop over precomputed NumPy terms; `math` (libm, as Rust's f64::ln and
     exp) rather than NumPy's own log/exp, so ties break exactly as footplant's do."""
@@ -700,8 +738,11 @@ def viterbi(p, times, switch_time_s):
         return np.zeros(0, dtype=bool)
     v = np.clip(p, 1e-4, 1.0 - 1e-4).tolist()
     log = math.log
-    e1 = [log(x) for x in v]
-    e0 = [log(1.0 - x) for x in v]
+    # Emissions divided by the threshold's odds (src/smooth.rs viterbi_at).
+    thr = min(max(threshold, 1e-3), 1.0 - 1e-3)
+    lt, lnt = log(thr), log(1.0 - thr)
+    e1 = [log(x) - lt for x in v]
+    e0 = [log(1.0 - x) - lnt for x in v]
     tau = max(switch_time_s, 1e-6)
     t = times.tolist()
     s0, s1 = e0[0], e1[0]
@@ -732,10 +773,11 @@ def viterbi(p, times, switch_time_s):
 
 
 def decide(p, times, smoothing):
-    """src/smooth.rs `decide`: the model's smoothing (HMM or p > 0.5)."""
+    """src/smooth.rs `decide`: the model's smoothing (HMM or p > threshold, 0.5 unless the model says)."""
+    thr = (smoothing or {}).get("threshold", 0.5)
     if smoothing and smoothing.get("kind") == "hmm":
-        return viterbi(p, times, smoothing["switch_time_s"])
-    return p > 0.5
+        return viterbi(p, times, smoothing["switch_time_s"], thr)
+    return p > thr
 
 
 def _spans(lab):

@@ -23,7 +23,6 @@ except ImportError as e:  # pragma: no cover - the message is the point
     )
 
 NU = 0.2
-K = 13
 
 
 def main():
@@ -31,12 +30,13 @@ def main():
         sys.exit("usage: sklearn_svm_fit.py POOL.csv N")
     pool, n = sys.argv[1], int(sys.argv[2])
     data = np.loadtxt(pool, delimiter=",", ndmin=2)
-    y, x = data[:, 0] > 0.5, np.ascontiguousarray(data[:, 2 : 2 + K])
+    k = data.shape[1] - 2  # label, group, then the shipped SVM's features
+    y, x = data[:, 0] > 0.5, np.ascontiguousarray(data[:, 2:])
     if n > len(y):
         sys.exit(f"{n} rows asked, the pool has {len(y)}")
     idx = np.arange(n, dtype=np.int64) * len(y) // n
     xs, ys = x[idx], y[idx]
-    gamma = 2.0 / K
+    gamma = 2.0 / k
     svc = NuSVC(nu=NU, kernel="rbf", gamma=gamma, tol=1e-3, shrinking=True, cache_size=200)
     t = time.perf_counter()
     svc.fit(xs, ys)

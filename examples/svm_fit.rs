@@ -13,24 +13,22 @@
 //!
 //! `export`: the CMU clips in `../shared/data/mocap/cmu` (the default model's 29), each turned into `copies`
 //! (default 5) Kinect-like takes by the noise simulator with the seeds `footplant train --simulate` uses,
-//! analysed by the detection pipeline; both feet's rows of the shipped SVM's 13 features, standardised over the
-//! pool, with the reference labels. CSV `label,group,f1..f13`, numbers in shortest round-trip form so Python
+//! analysed by the detection pipeline; both feet's rows of the shipped SVM's features (21 with features v3),
+//! standardised over the pool, with the reference labels. CSV `label,group,f1..fk`, numbers in shortest round-trip form so Python
 //! reads the very same doubles. Derived from CMU data only; written under target/, never committed.
 //!
 //! `fit TRAINER POOL N`: N rows spread evenly over the pool (row `i * len / N` for i < N, integer division:
-//! every take keeps its share, in order), nu and gamma of the shipped model (0.2 and 2/13), tolerance 1e-3,
+//! every take keeps its share, in order), nu and gamma of the shipped model's recipe (0.2 and 2/k), tolerance 1e-3,
 //! shrinking on, a 200 MB kernel cache (libsvm; linfa-svm has no cache: it builds the whole N x N kernel
 //! matrix, and is refused above 20,000 rows, where that alone is 3.2 GB). Prints one JSON line: trainer,
 //! rows, seconds (training only, not loading), support vectors, accuracy on the training rows.
 
-use footplant::features::FeatureSet;
 use footplant::svm::{libsvm_fit_standardised, Scaler};
 use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
 const NU: f64 = 0.2;
-const K: usize = 13;
 
 fn die(msg: String) -> ! {
     eprintln!("svm_fit: {msg}");
@@ -46,6 +44,14 @@ fn export(out: &Path, copies: usize) -> Result<(), String> {
         .collect();
     clips.sort();
     let noise = footplant::simulate::NoiseParams::embedded().map_err(|e| e.to_string())?;
+    // The shipped model's SVM columns, by name: what `footplant train` fits for the default model.
+    let model = footplant::model::Model::embedded().map_err(|e| e.to_string())?;
+    let names = model
+        .svm
+        .ok_or("the embedded model has no SVM")?
+        .features()
+        .to_vec();
+    let k = names.len();
     let (mut x, mut y, mut g) = (Vec::new(), Vec::new(), Vec::new());
     let mut group = 0u32;
     for clip in &clips {
@@ -68,12 +74,13 @@ fn export(out: &Path, copies: usize) -> Result<(), String> {
                 }
             }
             for (foot, lab) in labels.iter().enumerate() {
-                let xs = f
-                    .select(foot, FeatureSet::Extended)
-                    .ok_or("feature set not computed")?;
+                let cols = names
+                    .iter()
+                    .map(|c| f.column(foot, c).ok_or(format!("feature {c} not computed")))
+                    .collect::<Result<Vec<_>, _>>()?;
                 for (i, &fr) in first.iter().enumerate() {
                     let Some(&l) = lab.get(fr) else { continue };
-                    x.extend_from_slice(&xs[i * K..(i + 1) * K]);
+                    x.extend(cols.iter().map(|c| c[i]));
                     y.push(l);
                     g.push(group);
                 }
@@ -82,7 +89,7 @@ fn export(out: &Path, copies: usize) -> Result<(), String> {
         }
     }
     let all: Vec<usize> = (0..y.len()).collect();
-    let xs = Scaler::fit(&x, K, &all)
+    let xs = Scaler::fit(&x, k, &all)
         .and_then(|s| s.transform(&x))
         .map_err(|e| e.to_string())?;
     let mut w = std::io::BufWriter::new(std::fs::File::create(out).map_err(|e| e.to_string())?);
@@ -91,7 +98,7 @@ fn export(out: &Path, copies: usize) -> Result<(), String> {
         use std::fmt::Write as _;
         line.clear();
         let _ = write!(line, "{},{}", y[i] as u8, g[i]);
-        for v in &xs[i * K..(i + 1) * K] {
+        for v in &xs[i * k..(i + 1) * k] {
             let _ = write!(line, ",{v}");
         }
         line.push('\n');
@@ -99,7 +106,7 @@ fn export(out: &Path, copies: usize) -> Result<(), String> {
     }
     w.flush().map_err(|e| e.to_string())?;
     eprintln!(
-        "{}: {} rows ({} takes: {} clips x {copies} copies), {K} features",
+        "{}: {} rows ({} takes: {} clips x {copies} copies), {k} features",
         out.display(),
         y.len(),
         group,
@@ -108,53 +115,58 @@ fn export(out: &Path, copies: usize) -> Result<(), String> {
     Ok(())
 }
 
-type Pool = (Vec<f64>, Vec<bool>, Vec<u32>);
+/// Rows, labels, groups and the number of features (the columns after label and group, the same on every line).
+type Pool = (Vec<f64>, Vec<bool>, Vec<u32>, usize);
 
 fn load(p: &Path) -> Result<Pool, String> {
     let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
     let (mut x, mut y, mut g) = (Vec::new(), Vec::new(), Vec::new());
+    let k = text.lines().next().map_or(0, |l| l.split(',').count().saturating_sub(2));
     for (n, line) in text.lines().enumerate() {
         let mut it = line.split(',');
         let bad = || {
             format!(
-                "{}: line {}: not `label,group,{K} features`",
+                "{}: line {}: not `label,group,{k} features`",
                 p.display(),
                 n + 1
             )
         };
         y.push(it.next().ok_or_else(bad)? == "1");
         g.push(it.next().and_then(|v| v.parse().ok()).ok_or_else(bad)?);
-        for _ in 0..K {
+        for _ in 0..k {
             x.push(it.next().and_then(|v| v.parse().ok()).ok_or_else(bad)?);
         }
+        if it.next().is_some() {
+            return Err(bad());
+        }
     }
-    Ok((x, y, g))
+    Ok((x, y, g, k))
 }
 
 fn fit(lib: &str, pool: &Path, n: usize) -> Result<(), String> {
-    let (x, y, _groups) = load(pool)?;
+    let (x, y, _groups, k) = load(pool)?;
     if n > y.len() {
         return Err(format!("{n} rows asked, the pool has {}", y.len()));
     }
     let idx: Vec<usize> = (0..n).map(|i| i * y.len() / n).collect();
     let xs: Vec<f64> = idx
         .iter()
-        .flat_map(|&i| x[i * K..(i + 1) * K].iter().copied())
+        .flat_map(|&i| x[i * k..(i + 1) * k].iter().copied())
         .collect();
     let ys: Vec<bool> = idx.iter().map(|&i| y[i]).collect();
-    let gamma = 2.0 / K as f64;
+    let gamma = 2.0 / k as f64;
     let (secs, n_sv, acc) = match lib {
         "footplant" | "libsvm-rs" => {
             let t = Instant::now();
             let m = if lib == "footplant" {
-                libsvm_fit_standardised(&xs, K, &ys, NU, gamma).map_err(|e| e.to_string())?
+                libsvm_fit_standardised(&xs, k, &ys, NU, gamma).map_err(|e| e.to_string())?
             } else {
                 // libsvm-rs's own svm_train on its sparse rows: what `footplant train` used before
                 // src/nusvc.rs (same solver and model, its own kernel).
                 let prob = libsvm_rs::SvmProblem {
                     labels: ys.iter().map(|b| if *b { 1.0 } else { -1.0 }).collect(),
                     instances: xs
-                        .chunks_exact(K)
+                        .chunks_exact(k)
                         .map(footplant::svm::dense_to_nodes)
                         .collect(),
                 };
@@ -177,10 +189,10 @@ fn fit(lib: &str, pool: &Path, n: usize) -> Result<(), String> {
             let ours = footplant::svm::SvmModel::from_libsvm(
                 &m,
                 Scaler {
-                    mean: vec![0.0; K],
-                    std: vec![1.0; K],
+                    mean: vec![0.0; k],
+                    std: vec![1.0; k],
                 },
-                (0..K).map(|c| format!("f{c}")).collect(),
+                (0..k).map(|c| format!("f{c}")).collect(),
                 (0.0, 0.0),
             )
             .map_err(|e| e.to_string())?;
@@ -202,7 +214,7 @@ fn fit(lib: &str, pool: &Path, n: usize) -> Result<(), String> {
                 ));
             }
             let ds = linfa::Dataset::new(
-                ndarray::Array2::from_shape_vec((ys.len(), K), xs.clone())
+                ndarray::Array2::from_shape_vec((ys.len(), k), xs.clone())
                     .map_err(|e| e.to_string())?,
                 ndarray::Array1::from_vec(ys.clone()),
             );

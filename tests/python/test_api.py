@@ -252,6 +252,113 @@ def test_two_detections_in_threads_match_sequential():
     assert out == seq
 
 
+def _api_calls(take, model):
+    """Every engine entry point of the wheel that does real work, as (name, call) pairs whose result is
+    reduced to something comparable (bytes or arrays)."""
+    d = fp.detect(take)
+    return [
+        ("read_take", lambda: fp.read_take(SAMPLE).positions.tobytes()),
+        (
+            "take_from_arrays",
+            lambda: fp.take_from_arrays(take.positions, take.joint_names, fps=take.fps).positions.tobytes(),
+        ),
+        ("denoise", lambda: fp.denoise(take).tobytes()),
+        ("ground", lambda: (fp.ground(take).normal, fp.ground(take).offset)),
+        ("features", lambda: fp.features(take)["left"].tobytes()),
+        ("detect", lambda: fp.detect(take, model).to_csv()),
+        ("detect_knn", lambda: fp.detect(take, method="knn").to_csv()),
+        ("reference_labels", lambda: [a.tobytes() for a in fp.reference_labels(take)]),
+        ("lock", lambda: fp.lock(take, d.left, d.right)["positions"].tobytes()),
+        ("rigs", lambda: fp.rigs(take, ["none", "abf"])[1].rotations.tobytes()),
+        ("model_json", lambda: fp.FootplantModel.from_json(model.to_json()).to_json()),
+    ]
+
+
+def test_every_api_call_from_many_threads_matches_sequential():
+    # Eight threads run every entry point on one shared Take and one shared model, three rounds each, in
+    # different orders: no crash, no deadlock, and every result bit-for-bit the single-threaded one.
+    take = fp.read_take(SAMPLE)
+    model = fp.FootplantModel.default()
+    calls = _api_calls(take, model)
+    want = {name: f() for name, f in calls}
+    got: dict[int, list] = {}
+    errors: list[BaseException] = []
+
+    def run(k):
+        order = calls[k % len(calls) :] + calls[: k % len(calls)]
+        out = []
+        try:
+            for _ in range(3):
+                out.extend((name, f()) for name, f in order)
+        except BaseException as e:  # noqa: BLE001 - reported below, the test must not hang
+            errors.append(e)
+        got[k] = out
+
+    ths = [threading.Thread(target=run, args=(k,)) for k in range(8)]
+    for th in ths:
+        th.start()
+    for th in ths:
+        th.join(timeout=600)
+    assert not any(th.is_alive() for th in ths), "a thread did not finish"
+    assert not errors, errors
+    assert len(got) == 8
+    for out in got.values():
+        assert len(out) == 3 * len(calls)
+        for name, r in out:
+            assert r == want[name], name
+
+
+def _ticks_during(work):
+    """Run work() in a thread; count how often the main thread wakes meanwhile (1 ms sleeps)."""
+    done = threading.Event()
+    res = {}
+
+    def run():
+        t0 = time.perf_counter()
+        work()
+        res["secs"] = time.perf_counter() - t0
+        done.set()
+
+    ticks = 0
+    th = threading.Thread(target=run)
+    th.start()
+    while not done.is_set():
+        ticks += 1
+        time.sleep(0.001)
+    th.join()
+    return ticks, res["secs"]
+
+
+@pytest.mark.parametrize("what", ["read_take", "denoise", "features", "lock", "train"])
+def test_gil_released_during_engine_work(what, tmp_path):
+    # One call must last well beyond Python's 5 ms switch interval, or a held GIL would still let the main
+    # thread tick between calls: long takes (about 15k frames; 36k for the fast reader).
+    take = long_take(48)
+    if what == "read_take":
+        take = long_take(120)  # reading is fast: a longer file, so the call lasts long enough to be seen
+        path = tmp_path / "long.csv"
+        names = take.joint_names
+        cols = ["time"] + [f"{n}{a}" for n in names for a in "XYZ"]
+        flat = np.column_stack([take.times, take.positions.reshape(take.n_frames, -1)])
+        np.savetxt(path, flat, delimiter=",", header=",".join(cols), comments="", fmt="%.5f")
+        work = lambda: fp.read_take(path)  # noqa: E731
+    elif what == "denoise":
+        work = lambda: fp.denoise(take)  # noqa: E731
+    elif what == "features":
+        work = lambda: fp.features(take)  # noqa: E731
+    elif what == "lock":
+        d = fp.detect(take)
+        work = lambda: fp.lock(take, d.left, d.right)  # noqa: E731
+    else:
+        short = fp.read_take(kinect_take())
+        lab = fp.reference_labels(short)
+        work = lambda: fp.train([short, short], [lab, lab], groups=[0, 1], knn=False)  # noqa: E731
+    ticks, secs = _ticks_during(work)
+    # Held for the whole call, the main thread could not wake until the end; released, it ticks throughout.
+    assert secs > 0.02, f"{what} too quick ({secs:.3f} s) to show anything"
+    assert ticks > 0.2 * secs * 1000, f"{what}: {ticks} ticks in {secs:.3f} s"
+
+
 def test_lock_keeps_bones_and_holds_plants():
     t = fp.read_take(SAMPLE)
     d = fp.detect(t)
