@@ -49,6 +49,23 @@ def fcurves(action: bpy.types.Action, slot) -> object:
     return action
 
 
+def find_fcurves(action: bpy.types.Action, slot) -> object | None:
+    """What `fcurves` returns, but only if it exists: reading never creates a slot, layer or channelbag
+    (Train and the lock planners read keys without changing the scene)."""
+    if not SLOTTED:
+        return action
+    if slot is None:
+        if not len(action.slots):
+            return None
+        slot = action.slots[0]
+    for layer in action.layers:
+        for strip in layer.strips:
+            bag = strip.channelbag(slot)
+            if bag is not None:
+                return bag
+    return None
+
+
 def _new_fcurve(bag, data_path: str, index: int, group: str):
     if not SLOTTED:
         return bag.fcurves.new(data_path, index=index, action_group=group)

@@ -38,9 +38,9 @@ def label_range(context, obj, feet, start: int, end: int, planted: bool) -> int:
 
 def labels_of(obj, n_rows: int, first: int):
     action, slot = anim.active(obj)
-    if action is None:
+    coll = anim.find_fcurves(action, slot) if action is not None else None
+    if coll is None:
         return None
-    coll = anim.fcurves(action, slot)
     out = []
     for foot in names.FEET:
         cur = anim.read_curve(coll, f'["{names.PROP_PLANT[foot]}"]')
