@@ -13,6 +13,7 @@ from ..core import bones as bone_presets
 from ..core import names, plan
 from ..engine import fp
 from . import anim
+from .txn import Transaction
 
 
 class DetectError(RuntimeError):
@@ -103,6 +104,19 @@ def model_from(path: str | None):
     return None
 
 
+def find_plants_action(obj):
+    """The plant-keys action `plants_action` would use, and its slot, without creating or assigning
+    anything: (None, None) if there is none yet."""
+    want = obj.name + names.PLANTS_SUFFIX
+    action, slot = anim.active(obj)
+    if action is not None and action.name == want:
+        return action, slot
+    action = bpy.data.actions.get(want)
+    if action is None:
+        return None, None
+    return action, (action.slots[0] if anim.SLOTTED and len(action.slots) else None)
+
+
 def plants_action(obj):
     """The object's own action for plant keys: created once, reused by every later run. A motion action
     that was active is moved into an NLA track first (its data is untouched)."""
@@ -132,19 +146,23 @@ def apply_markers(scene, markers: list[plan.Marker], feet=names.FEET) -> None:
 
 
 def apply_plan(context, obj, p: plan.DetectionPlan, legs=None, first: int = 1) -> None:
-    for foot in names.FEET:
-        obj[names.PROP_PLANT[foot]] = 0
-        obj[names.PROP_PROB[foot]] = 0.0
-    for k, v in p.props.items():
-        obj[k] = v
-    if legs is not None:
-        obj["footplant_leg_cache"] = np.asarray(legs, dtype=np.float32).ravel().tolist()
-        obj["footplant_leg_cache_first"] = first
-    action, slot = plants_action(obj)
-    coll = anim.fcurves(action, slot)
-    for c in p.curves:
-        anim.write_curve(coll, c.data_path, c.index, c.frames, c.values, c.interpolation, c.group)
-    apply_markers(context.scene, p.markers)
+    """Write a detection plan: all of it, or (on any failure) nothing (txn.Transaction)."""
+    # The plant keys are rewritten in place: backed up. A motion action that was active only moves into
+    # the NLA (recorded with the animation data), its data untouched.
+    with Transaction(context, [obj], [find_plants_action(obj)[0]]):
+        for foot in names.FEET:
+            obj[names.PROP_PLANT[foot]] = 0
+            obj[names.PROP_PROB[foot]] = 0.0
+        for k, v in p.props.items():
+            obj[k] = v
+        if legs is not None:
+            obj["footplant_leg_cache"] = np.asarray(legs, dtype=np.float32).ravel().tolist()
+            obj["footplant_leg_cache_first"] = first
+        action, slot = plants_action(obj)
+        coll = anim.fcurves(action, slot)
+        for c in p.curves:
+            anim.write_curve(coll, c.data_path, c.index, c.frames, c.values, c.interpolation, c.group)
+        apply_markers(context.scene, p.markers)
 
 
 def detect(

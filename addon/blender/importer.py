@@ -16,6 +16,7 @@ import numpy as np
 from ..core import names
 from ..engine import fp
 from . import anim
+from .txn import Transaction
 
 
 def _pose_curves(
@@ -56,32 +57,53 @@ def _build_bones(context, obj, rig) -> None:
         view_layer.objects.active = prev_active if prev_active is not None else obj
 
 
+def _apply_scene(scene, fps: float, first: int, n_frames: int) -> None:
+    """The scene plays the take: its frame rate (as fps / fps_base) and frame range."""
+    scene.render.fps = max(1, round(fps))
+    scene.render.fps_base = scene.render.fps / fps
+    scene.frame_start = first
+    scene.frame_end = first + n_frames - 1
+
+
 def import_take(context, path: str, *, denoise: bool = True, read_options: dict | None = None, report=print):
-    """Import one take as an armature; returns the object. A failure leaves the file unchanged."""
+    """Import one take as a new armature (each import adds one, as Blender's own importers do; earlier
+    imports are left alone); returns the object. All engine work comes first; a failure after that undoes
+    every change (txn.Transaction), so a failed import leaves the scene as it was."""
     engine = fp()
     opts = {k: v for k, v in (read_options or {}).items() if v not in (None, "", "auto")}
     take = engine.read_take(path, **opts)
     # One armature, two poses: the raw motion fixes bones and rest pose, the denoised one reuses them.
     made = engine.rigs(take, ["none", "abf"] if denoise else ["none"])
     rig, den = made[0], (made[1] if denoise else None)
+    g = engine.ground(take)
     noise_mm = 1000.0 * take.noise_level_m
+    fps = take.fps
+    first = 1
+    props = {
+        names.PROP_SOURCE: str(Path(path).resolve()),
+        names.PROP_LAYOUT: take.format,
+        names.PROP_SKELETON: take.skeleton,
+        names.PROP_UNITS: take.units,
+        names.PROP_UP: take.up_axis,
+        names.PROP_FPS: float(fps),
+        names.PROP_FLOOR: [*g.normal, g.offset],
+        names.PROP_NOISE: float(noise_mm),
+        names.PROP_FIRST_FRAME: first,
+        names.PROP_RIG_JOINTS: list(rig.tail_joints),
+        **{f"footplant_read_{k}": v for k, v in opts.items()},
+    }
 
     name = Path(path).stem
-    scene = context.scene
-    first = 1
-    created: list = []
-    try:
+    with Transaction(context):
         arm = bpy.data.armatures.new(name)
-        created.append((bpy.data.armatures, arm))
         obj = bpy.data.objects.new(name, arm)
-        created.append((bpy.data.objects, obj))
         context.collection.objects.link(obj)
         _build_bones(context, obj, rig)
         for pb in obj.pose.bones:
             pb.rotation_mode = "QUATERNION"
-
-        raw, raw_slot = anim.new_action(name + names.RAW_SUFFIX, obj)
-        created.append((bpy.data.actions, raw))
+        # Named after the object, which Blender made unique: a second import of the same file gets
+        # "<stem>.001_raw", matching its "<stem>.001_footplant" plant keys.
+        raw, raw_slot = anim.new_action(obj.name + names.RAW_SUFFIX, obj)
         _pose_curves(
             anim.fcurves(raw, raw_slot),
             rig.bone_names,
@@ -92,8 +114,7 @@ def import_take(context, path: str, *, denoise: bool = True, read_options: dict 
         )
         anim.push_to_track(obj, raw, raw_slot, names.TRACK_RAW, first, mute=den is not None)
         if den is not None:
-            d, d_slot = anim.new_action(name + names.DENOISED_SUFFIX, obj)
-            created.append((bpy.data.actions, d))
+            d, d_slot = anim.new_action(obj.name + names.DENOISED_SUFFIX, obj)
             _pose_curves(
                 anim.fcurves(d, d_slot),
                 den.bone_names,
@@ -103,30 +124,9 @@ def import_take(context, path: str, *, denoise: bool = True, read_options: dict 
                 first,
             )
             anim.push_to_track(obj, d, d_slot, names.TRACK_DENOISED, first)
-
-        fps = take.fps
-        scene.render.fps = max(1, round(fps))
-        scene.render.fps_base = scene.render.fps / fps
-        scene.frame_start = first
-        scene.frame_end = first + take.n_frames - 1
-
-        g = engine.ground(take)
-        obj[names.PROP_SOURCE] = str(Path(path).resolve())
-        obj[names.PROP_LAYOUT] = take.format
-        obj[names.PROP_SKELETON] = take.skeleton
-        obj[names.PROP_UNITS] = take.units
-        obj[names.PROP_UP] = take.up_axis
-        obj[names.PROP_FPS] = float(fps)
-        obj[names.PROP_FLOOR] = [*g.normal, g.offset]
-        obj[names.PROP_NOISE] = float(noise_mm)
-        obj[names.PROP_FIRST_FRAME] = first
-        obj[names.PROP_RIG_JOINTS] = list(rig.tail_joints)
-        for k, v in opts.items():
-            obj[f"footplant_read_{k}"] = v
-    except Exception:
-        for coll, idb in reversed(created):
-            coll.remove(idb)
-        raise
+        for k, v in props.items():
+            obj[k] = v
+        _apply_scene(context.scene, fps, first, take.n_frames)
     report(
         {"INFO"},
         f"footplant: imported {take.n_frames} frames of {name} ({take.format}, {take.skeleton}, "

@@ -8,19 +8,21 @@ import numpy as np
 from ..core import names, plan
 from ..engine import fp
 from . import anim
-from .detect import DetectError, apply_markers, plants_action, take_for
+from .detect import DetectError, apply_markers, find_plants_action, plants_action, take_for
+from .txn import Transaction
 
 
 def label_range(context, obj, feet, start: int, end: int, planted: bool) -> int:
     """Set footplant_<foot> to 0/1 on the keys in [start, end]; returns how many keys changed. The markers
-    of the edited feet are rebuilt from the new labels."""
-    action, slot = plants_action(obj)
-    coll = anim.fcurves(action, slot)
+    of the edited feet are rebuilt from the new labels. Everything is read and checked first; the writes
+    are all or nothing (txn.Transaction)."""
+    action, slot = find_plants_action(obj)
+    bag = anim.find_fcurves(action, slot) if action is not None else None
     changed = 0
-    new_markers = []
+    new_curves, new_markers = [], []
     for foot in feet:
         path = f'["{names.PROP_PLANT[foot]}"]'
-        cur = anim.read_curve(coll, path)
+        cur = anim.read_curve(bag, path) if bag is not None else None
         if cur is None:
             raise DetectError(
                 f"{obj.name}: no {names.PROP_PLANT[foot]} keys yet; run Detect Foot Plants first"
@@ -28,11 +30,15 @@ def label_range(context, obj, feet, start: int, end: int, planted: bool) -> int:
         frames, values = cur
         new = plan.relabel(values, frames, start, end, planted)
         changed += int(np.count_nonzero(new != values))
-        anim.write_curve(coll, path, 0, frames, new, "CONSTANT", "Footplant")
+        new_curves.append((path, frames, new))
         first = int(frames.min()) if len(frames) else 1
         labels = plan.labels_at_rows(frames, new, first, int(frames.max()) - first + 1 if len(frames) else 0)
         new_markers += plan.plant_markers(foot, labels, first)
-    apply_markers(context.scene, new_markers, feet)
+    with Transaction(context, [obj], [action]):
+        coll = anim.fcurves(*plants_action(obj))
+        for path, frames, new in new_curves:
+            anim.write_curve(coll, path, 0, frames, new, "CONSTANT", "Footplant")
+        apply_markers(context.scene, new_markers, feet)
     return changed
 
 

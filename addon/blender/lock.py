@@ -19,8 +19,9 @@ from ..core import bones as bone_presets
 from ..core import names
 from ..engine import fp
 from . import anim
-from .detect import DetectError, plants_action, read_options
+from .detect import DetectError, find_plants_action, plants_action, read_options
 from .labels import labels_of
+from .txn import Transaction
 
 IK_NAME = "footplant IK"
 TOE_NAME = "footplant toe"
@@ -120,22 +121,32 @@ def _key_location(empty, frames, xyz) -> None:
         anim.write_curve(bag, "location", k, frames, xyz[:, k], "LINEAR", "Footplant")
 
 
-def _remove_previous(obj) -> None:
-    for pb in obj.pose.bones:
-        for c in list(pb.constraints):
-            if c.name in (IK_NAME, TOE_NAME):
-                pb.constraints.remove(c)
+def _previous_empties(obj) -> list:
+    out = []
     for foot in names.FEET:
         for kind in ("target", "toe", "pole"):
             e = bpy.data.objects.get(_empty_name(obj, kind, foot))
             if e is not None:
-                act = e.animation_data.action if e.animation_data else None
-                bpy.data.objects.remove(e)
-                if act is not None and act.users <= 1:
-                    bpy.data.actions.remove(act)
-    action, slot = anim.active(obj)
-    if action is not None:
-        bag = anim.fcurves(action, slot)
+                out.append(e)
+    return out
+
+
+def _remove_previous(obj, txn) -> None:
+    """Take away what an earlier Set Up made: its constraints (the transaction rebuilds them on failure),
+    the influence curves in the plant action (backed up by the caller) and the empties with their actions
+    (deleted only once the new ones are in place: `txn.remove_later`)."""
+    for pb in obj.pose.bones:
+        for c in list(pb.constraints):
+            if c.name in (IK_NAME, TOE_NAME):
+                pb.constraints.remove(c)
+    for e in _previous_empties(obj):
+        act = e.animation_data.action if e.animation_data else None
+        txn.remove_later(e)
+        if act is not None and act.users - int(act.use_fake_user) <= 1:  # only this empty used it
+            txn.remove_later(act)
+    action, slot = find_plants_action(obj)
+    bag = anim.find_fcurves(action, slot) if action is not None else None
+    if bag is not None:
         for fc in list(bag.fcurves):
             if IK_NAME in fc.data_path or TOE_NAME in fc.data_path:
                 bag.fcurves.remove(fc)
@@ -152,21 +163,48 @@ def _key_influence(obj, plan, lg, frames) -> None:
             anim.write_curve(bag, path, 0, frames, infl, "LINEAR", "Footplant lock")
 
 
+def _rest_pole_angle(engine, obj, thigh: str, shin: str) -> float:
+    """The pole angle that reproduces the rest pose's knee plane (engine maths on Blender's rest data)."""
+    b_th, b_sh = obj.data.bones[thigh], obj.data.bones[shin]
+    rest_pole = engine.pole_targets(
+        np.array([b_th.head_local]), np.array([b_sh.head_local]), np.array([b_sh.tail_local])
+    )[0]
+    return engine.ik_pole_angle(
+        tuple(b_th.head_local),
+        tuple(b_th.tail_local),
+        tuple(b_th.x_axis),
+        tuple(b_sh.tail_local),
+        tuple(rest_pole),
+    )
+
+
 def setup(context, obj, *, blend_frames=None, toe_pivot=False, report=print) -> dict:
+    """Build the foot locks (replacing an earlier Set Up's). The engine plans everything first; the scene
+    changes are all or nothing (txn.Transaction).
+
+    A re-run must replace the previous locks under the same names, so the previous empties cannot simply
+    stay until the new ones exist (the new ones would be named "... .001"), and deleting them first would
+    make a failure midway unrecoverable. So they are renamed out of the way and deleted only when the new
+    ones are complete (`txn.remove_later`); the old constraints are removed at once and, on failure, rebuilt
+    from the transaction's record, targeting the old empties again."""
     engine = fp()
     lg = legs(context, obj)
     plan = _plan(context, obj, lg, blend_frames, toe_pivot)
     frames = (lg["first"] + np.arange(lg["n"])).astype(np.float32)
-    _remove_previous(obj)
-    made = []
-    try:
+    solved = {}
+    for foot in names.FEET:
+        leg = lg[foot]
+        thigh, shin, _ = leg["bones"]
+        poles = engine.pole_targets(leg["hip"], leg["knee"], leg["ankle"])
+        solved[foot] = (poles, _rest_pole_angle(engine, obj, thigh, shin))
+    with Transaction(context, [obj], [find_plants_action(obj)[0]]) as txn:
+        _remove_previous(obj, txn)
         for foot in names.FEET:
-            leg = lg[foot]
-            thigh, shin, ft = leg["bones"]
+            _, shin, ft = lg[foot]["bones"]
+            poles, angle = solved[foot]
             empties = {}
             for kind, size in (("target", 0.08), ("toe", 0.05), ("pole", 0.06)):
                 e = bpy.data.objects.new(_empty_name(obj, kind, foot), None)
-                made.append(e)
                 e.empty_display_type = "SPHERE" if kind == "pole" else "PLAIN_AXES"
                 e.empty_display_size = size
                 context.collection.objects.link(e)
@@ -174,20 +212,7 @@ def setup(context, obj, *, blend_frames=None, toe_pivot=False, report=print) -> 
                 empties[kind] = e
             _key_location(empties["target"], frames, np.asarray(plan[foot]["target"]))
             _key_location(empties["toe"], frames, np.asarray(plan[foot]["toe_target"]))
-            poles = engine.pole_targets(leg["hip"], leg["knee"], leg["ankle"])
             _key_location(empties["pole"], frames, poles)
-            # The pole angle that reproduces the rest pose's knee plane (engine maths on Blender's rest data).
-            b_th, b_sh = obj.data.bones[thigh], obj.data.bones[shin]
-            rest_pole = engine.pole_targets(
-                np.array([b_th.head_local]), np.array([b_sh.head_local]), np.array([b_sh.tail_local])
-            )[0]
-            angle = engine.ik_pole_angle(
-                tuple(b_th.head_local),
-                tuple(b_th.tail_local),
-                tuple(b_th.x_axis),
-                tuple(b_sh.tail_local),
-                tuple(rest_pole),
-            )
             ik = obj.pose.bones[shin].constraints.new("IK")
             ik.name = IK_NAME
             ik.target = empties["target"]
@@ -199,15 +224,9 @@ def setup(context, obj, *, blend_frames=None, toe_pivot=False, report=print) -> 
             tr.name = TOE_NAME
             tr.target = empties["toe"]
             tr.track_axis = "TRACK_Y"
+        obj[PROP_BLEND] = int(plan["blend_frames"])
+        obj[PROP_TOE_PIVOT] = bool(toe_pivot)
         _key_influence(obj, plan, lg, frames)
-    except Exception:
-        _remove_previous(obj)
-        for e in made:
-            if e.name in bpy.data.objects:
-                bpy.data.objects.remove(e)
-        raise
-    obj[PROP_BLEND] = int(plan["blend_frames"])
-    obj[PROP_TOE_PIVOT] = bool(toe_pivot)
     n_anchors = sum(len(plan[f]["anchors"]) for f in names.FEET)
     report(
         {"INFO"},
@@ -217,30 +236,49 @@ def setup(context, obj, *, blend_frames=None, toe_pivot=False, report=print) -> 
     return plan
 
 
+def _empty_actions(empties) -> list:
+    return [e.animation_data.action for e in empties if e.animation_data and e.animation_data.action]
+
+
 def update(context, obj, report=print) -> dict:
-    """Re-solve anchors and influence from the current labels (after edits); keeps the poles."""
+    """Re-solve anchors and influence from the current labels (after edits); keeps the poles. All or
+    nothing (txn.Transaction)."""
     for foot in names.FEET:
         if bpy.data.objects.get(_empty_name(obj, "target", foot)) is None:
             raise DetectError(f"{obj.name}: no foot lock to update; run Set Up Foot Lock first")
     lg = legs(context, obj)
     plan = _plan(context, obj, lg, obj.get(PROP_BLEND), bool(obj.get(PROP_TOE_PIVOT, False)))
     frames = (lg["first"] + np.arange(lg["n"])).astype(np.float32)
-    for foot in names.FEET:
-        _key_location(
-            bpy.data.objects[_empty_name(obj, "target", foot)], frames, np.asarray(plan[foot]["target"])
-        )
-        _key_location(
-            bpy.data.objects[_empty_name(obj, "toe", foot)], frames, np.asarray(plan[foot]["toe_target"])
-        )
-    _key_influence(obj, plan, lg, frames)
+    keyed = {
+        (foot, kind): bpy.data.objects.get(_empty_name(obj, kind, foot))
+        for foot in names.FEET
+        for kind in ("target", "toe")
+    }
+    empties = [e for e in keyed.values() if e is not None]
+    if len(empties) != len(keyed):
+        raise DetectError(f"{obj.name}: the foot-lock empties are incomplete; run Set Up Foot Lock again")
+    actions = [find_plants_action(obj)[0], *_empty_actions(empties)]
+    with Transaction(context, [obj, *empties], actions):
+        for foot in names.FEET:
+            _key_location(keyed[foot, "target"], frames, np.asarray(plan[foot]["target"]))
+            _key_location(keyed[foot, "toe"], frames, np.asarray(plan[foot]["toe_target"]))
+        _key_influence(obj, plan, lg, frames)
     n_anchors = sum(len(plan[f]["anchors"]) for f in names.FEET)
     report({"INFO"}, f"footplant: foot locks of {obj.name} updated: {n_anchors} anchors")
     return plan
 
 
+def _mute_locks(obj, mute: bool = True) -> None:
+    for pb in obj.pose.bones:
+        for c in pb.constraints:
+            if c.name in (IK_NAME, TOE_NAME):
+                c.mute = mute
+
+
 def bake(context, obj, report=print):
     """The engine's lock of the current labels (the same solve as `footplant lock`) as a new action in an NLA
-    track above the others; the lock constraints are muted (the bake already contains them)."""
+    track above the others; the lock constraints are muted (the bake already contains them). A re-run
+    replaces the previous bake. All or nothing (txn.Transaction)."""
     engine = fp()
     src = obj.get(names.PROP_SOURCE)
     if not src:
@@ -262,22 +300,20 @@ def bake(context, obj, report=print):
     from .importer import _pose_curves
 
     name = obj.name + "_locked"
-    old = bpy.data.actions.get(name)
-    if old is not None:
-        bpy.data.actions.remove(old)
-    action, slot = anim.new_action(name, obj)
-    _pose_curves(
-        anim.fcurves(action, slot),
-        rig.bone_names,
-        rig.root_bone,
-        np.asarray(rig.rotations),
-        np.asarray(rig.root_locations),
-        lg["first"],
-    )
-    anim.push_to_track(obj, action, slot, names.TRACK_LOCKED, lg["first"])
-    for pb in obj.pose.bones:
-        for c in pb.constraints:
-            if c.name in (IK_NAME, TOE_NAME):
-                c.mute = True
+    with Transaction(context, [obj]) as txn:
+        old = bpy.data.actions.get(name)
+        if old is not None:  # the previous bake: replaced under the same name, deleted on success
+            txn.remove_later(old)
+        action, slot = anim.new_action(name, obj)
+        _pose_curves(
+            anim.fcurves(action, slot),
+            rig.bone_names,
+            rig.root_bone,
+            np.asarray(rig.rotations),
+            np.asarray(rig.root_locations),
+            lg["first"],
+        )
+        anim.push_to_track(obj, action, slot, names.TRACK_LOCKED, lg["first"])
+        _mute_locks(obj)
     report({"INFO"}, f"footplant: baked the foot lock of {obj.name} into {name}")
     return action

@@ -1,10 +1,17 @@
 """Operators: thin shells that read their properties, call the parse/plan/apply functions and report.
 
-Every operator is undoable (REGISTER, UNDO); the engine work (parsing, detection, training) runs before the
-scene is touched, so an error leaves the scene as it was and arrives as a report, never a traceback.
+Every operator that changes scene data is undoable (REGISTER, UNDO). Train is not, on purpose: it writes a
+model file and the add-on preferences, neither of which is in Blender's undo, and no scene data.
+
+The engine work (parsing, detection, training) runs before the scene is touched, and the apply phase runs
+inside a transaction (txn.py) that puts everything back if it fails midway. Any failure therefore leaves the
+scene as it was and arrives as an ERROR report with CANCELLED: input errors with their message, anything
+else (a bug, Blender refusing a write) also with its type, and its traceback on stderr.
 """
 
 from __future__ import annotations
+
+import traceback
 
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, StringProperty
@@ -35,6 +42,18 @@ FILTERS = [
     ("abf-paper", "Bilateral (paper)", "The paper's adaptive bilateral filter, literally"),
     ("none", "None", "No denoising"),
 ]
+
+
+def _cancel(op, e: Exception) -> set[str]:
+    """Report a failure as an ERROR and cancel. Input errors (engine, files, unusable armatures) give their
+    message; anything else (a bug, Blender refusing a write) also its type, and its traceback on stderr.
+    Either way the transaction of the apply phase has already put the scene back."""
+    if isinstance(e, _errors()):
+        op.report({"ERROR"}, f"footplant: {e}")
+    else:
+        traceback.print_exc()
+        op.report({"ERROR"}, f"footplant: {type(e).__name__}: {e} (nothing was changed)")
+    return {"CANCELLED"}
 
 
 def _errors():
@@ -76,7 +95,8 @@ class _Progress:
 
 
 class FOOTPLANT_OT_import_take(bpy.types.Operator, ImportHelper):
-    """Import a Kinect take (or BVH / CSV mocap) as an armature whose bones follow the joints"""
+    """Import a Kinect take (or BVH / CSV mocap) as a new armature whose bones follow the joints (each
+    import adds one, as Blender's own importers do, and leaves earlier imports alone)"""
 
     bl_idname = "footplant.import_take"
     bl_label = "Import Kinect Take"
@@ -122,9 +142,8 @@ class FOOTPLANT_OT_import_take(bpy.types.Operator, ImportHelper):
             obj = importer.import_take(
                 context, self.filepath, denoise=self.denoise, read_options=opts, report=self.report
             )
-        except _errors() as e:
-            self.report({"ERROR"}, f"footplant: {e}")
-            return {"CANCELLED"}
+        except Exception as e:
+            return _cancel(self, e)
         for o in context.selected_objects:
             o.select_set(False)
         obj.select_set(True)
@@ -179,9 +198,8 @@ class FOOTPLANT_OT_detect(bpy.types.Operator):
                     report=self.report,
                     progress=progress,
                 )
-        except _errors() as e:
-            self.report({"ERROR"}, f"footplant: {e}")
-            return {"CANCELLED"}
+        except Exception as e:
+            return _cancel(self, e)
         return {"FINISHED"}
 
 
@@ -221,9 +239,8 @@ class FOOTPLANT_OT_label(bpy.types.Operator):
         start, end = _selected_range(context)
         try:
             n = labels_mod.label_range(context, obj, feet, start, end, self.planted)
-        except _errors() as e:
-            self.report({"ERROR"}, f"footplant: {e}")
-            return {"CANCELLED"}
+        except Exception as e:
+            return _cancel(self, e)
         what = "marked planted" if self.planted else "cleared"
         self.report(
             {"INFO"}, f"footplant: {'/'.join(feet)} {what} on frames {start}-{end} ({n} keys changed)"
@@ -237,6 +254,8 @@ class FOOTPLANT_OT_train(bpy.types.Operator):
 
     bl_idname = "footplant.train"
     bl_label = "Train Model from Labelled Armatures"
+    # Not UNDO, on purpose: it writes a model file and the add-on preferences (neither is in Blender's undo)
+    # and reads the armatures without changing them (tests/blender/test_safety.py checks that).
     bl_options = {"REGISTER"}
 
     filepath: StringProperty(
@@ -260,9 +279,8 @@ class FOOTPLANT_OT_train(bpy.types.Operator):
             labels_mod.train_from(
                 context, context.selected_objects, bpy.path.abspath(path), report=self.report
             )
-        except _errors() as e:
-            self.report({"ERROR"}, f"footplant: {e}")
-            return {"CANCELLED"}
+        except Exception as e:
+            return _cancel(self, e)
         if prefs is not None:
             # Detect uses the new model from now on.
             prefs.model_path = path
@@ -305,9 +323,8 @@ class FOOTPLANT_OT_lock_setup(bpy.types.Operator):
                 toe_pivot=self.toe_pivot,
                 report=self.report,
             )
-        except _errors() as e:
-            self.report({"ERROR"}, f"footplant: {e}")
-            return {"CANCELLED"}
+        except Exception as e:
+            return _cancel(self, e)
         return {"FINISHED"}
 
 
@@ -326,9 +343,8 @@ class FOOTPLANT_OT_lock_update(bpy.types.Operator):
     def execute(self, context):
         try:
             lock_mod.update(context, _armature(context), report=self.report)
-        except _errors() as e:
-            self.report({"ERROR"}, f"footplant: {e}")
-            return {"CANCELLED"}
+        except Exception as e:
+            return _cancel(self, e)
         return {"FINISHED"}
 
 
@@ -347,9 +363,8 @@ class FOOTPLANT_OT_lock_bake(bpy.types.Operator):
     def execute(self, context):
         try:
             lock_mod.bake(context, _armature(context), report=self.report)
-        except _errors() as e:
-            self.report({"ERROR"}, f"footplant: {e}")
-            return {"CANCELLED"}
+        except Exception as e:
+            return _cancel(self, e)
         return {"FINISHED"}
 
 
