@@ -3,7 +3,14 @@
 import bpy
 import numpy as np
 import pytest
-from helpers import SAMPLE, evaluated_per_frame, keyed_values, our_markers
+from helpers import (
+    SAMPLE,
+    assert_same_scene,
+    evaluated_per_frame,
+    keyed_values,
+    our_markers,
+    scene_fingerprint,
+)
 
 import footplant as fp
 from addon.core import names
@@ -80,8 +87,9 @@ def test_no_legs_is_a_report_and_no_change():
     b = arm.edit_bones.new("Bone")
     b.tail = (0, 0, 1)
     bpy.ops.object.mode_set(mode="OBJECT")
-    n_actions = len(bpy.data.actions)
+    before = scene_fingerprint()
     with pytest.raises(RuntimeError, match="no bones found"):
         bpy.ops.footplant.detect()
-    assert len(bpy.data.actions) == n_actions and obj.animation_data is None
+    assert_same_scene(before, what="Detect on an armature without legs")
+    assert obj.animation_data is None
     assert names.PROP_PLANT["left"] not in obj

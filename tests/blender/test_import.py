@@ -3,7 +3,7 @@
 import bpy
 import numpy as np
 import pytest
-from helpers import SAMPLE, kinect_take, real
+from helpers import SAMPLE, assert_same_scene, kinect_take, real, scene_fingerprint
 
 import footplant as fp
 from addon.core import names
@@ -103,10 +103,11 @@ def test_denoised_action_is_separate_and_raw_untouched():
 def test_bad_file_reports_and_leaves_the_scene(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("HipLeft X,HipLeft Y,HipLeft Z\n1,2,3\n1,2\n")
-    n_obj, n_act, n_arm = len(bpy.data.objects), len(bpy.data.actions), len(bpy.data.armatures)
+    import_take(SAMPLE, denoise=False)  # a scene with something in it
+    before = scene_fingerprint()
     with pytest.raises(RuntimeError, match="bad.csv"):
         bpy.ops.footplant.import_take(filepath=str(bad))
-    assert (len(bpy.data.objects), len(bpy.data.actions), len(bpy.data.armatures)) == (n_obj, n_act, n_arm)
+    assert_same_scene(before, what="importing a bad file")
 
 
 @pytest.mark.parametrize(
