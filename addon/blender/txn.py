@@ -133,7 +133,8 @@ class Transaction:
 
     def remove_later(self, id_) -> None:
         """Delete `id_` when the transaction succeeds; until then it only gives up its name."""
-        coll = getattr(bpy.data, {"OBJECT": "objects", "ACTION": "actions"}[id_.id_type])
+        # By class, not ID.id_type: Blender 3.4 has no id_type.
+        coll = bpy.data.objects if isinstance(id_, bpy.types.Object) else bpy.data.actions
         name = id_.name
         id_.name = name[: 63 - len(_STASH)] + _STASH
         self._stashed.append((coll, id_, name))
