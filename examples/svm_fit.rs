@@ -121,7 +121,10 @@ type Pool = (Vec<f64>, Vec<bool>, Vec<u32>, usize);
 fn load(p: &Path) -> Result<Pool, String> {
     let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
     let (mut x, mut y, mut g) = (Vec::new(), Vec::new(), Vec::new());
-    let k = text.lines().next().map_or(0, |l| l.split(',').count().saturating_sub(2));
+    let k = text
+        .lines()
+        .next()
+        .map_or(0, |l| l.split(',').count().saturating_sub(2));
     for (n, line) in text.lines().enumerate() {
         let mut it = line.split(',');
         let bad = || {

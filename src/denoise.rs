@@ -93,7 +93,7 @@ pub fn bilateral(
     for &(dt, p, w) in neighbours {
         let d = geom::sub(p, center);
         // One exp per neighbour (the two Gaussians multiply into one), in f32: a weight needs no more than
-        // ~1e-7 relative precision, and libm's f64 exp was a tenth of `detect` (docs/benchmark.md).
+        // ~1e-7 relative precision, and libm's f64 exp was a tenth of `detect` (docs/benchmarks.md).
         let e =
             -(dt * dt) / (2.0 * sigma_t * sigma_t) - geom::dot(d, d) / (2.0 * sigma_d * sigma_d);
         let g = w * geom::exp_neg(e as f32) as f64;

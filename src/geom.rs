@@ -81,7 +81,7 @@ pub fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
     if v.is_empty() {
         return None;
     }
-    // Selection, not a full sort: medians run per sample in the filter and features (docs/benchmark.md).
+    // Selection, not a full sort: medians run per sample in the filter and features (docs/benchmarks.md).
     let pos = q.clamp(0.0, 1.0) * (n - 1) as f64;
     let lo = pos.floor() as usize;
     let (_, lo_v, upper) = v.select_nth_unstable_by(lo, f64::total_cmp);

@@ -342,13 +342,7 @@ mod tests {
         let full = Model::embedded().unwrap();
         let lean = Model::embedded_without_knn().unwrap();
         assert!(lean.knn.is_none());
-        assert_eq!(
-            Model {
-                knn: None,
-                ..full
-            },
-            lean
-        );
+        assert_eq!(Model { knn: None, ..full }, lean);
     }
 
     #[test]

@@ -478,7 +478,7 @@ impl SvmModel {
             self.predict_proba(&x, features.n)
         };
         // The feet are independent: on long takes predict the right one on a second thread (the SVM is most
-        // of `detect`'s compute, docs/benchmark.md). Short takes are not worth a thread.
+        // of `detect`'s compute, docs/benchmarks.md). Short takes are not worth a thread.
         if features.n < 2000 || !crate::par::parallel() {
             return Ok([foot_proba(0)?, foot_proba(1)?]);
         }
