@@ -403,3 +403,117 @@ def test_rigs_and_plan_foot_lock():
     assert plan["left"]["target"].shape == (t.n_frames, 3)
     with pytest.raises(fp.LabelsError):
         fp.plan_foot_lock(tails[:, b], tails[:, f], tails[:, b], tails[:, f], d.left[:-1], d.right)
+
+
+def _csv_of(take) -> tuple[str, list[str]]:
+    """The take as a named-column CSV (time in s, <Joint>X/Y/Z in metres): header and data lines."""
+    cols = ["time"] + [f"{n}{a}" for n in take.joint_names for a in "XYZ"]
+    flat = np.column_stack([take.times, take.positions.reshape(take.n_frames, -1)])
+    rows = [",".join(f"{v:.6f}" for v in r) for r in np.nan_to_num(flat, nan=0.0)]
+    return ",".join(cols), rows
+
+
+def _malformed_inputs(tmp_path) -> list[tuple[str, Path]]:
+    """The malformed-input kinds of issue 7, made from the committed sample (CSV, BVH), plus Azure JSON and
+    model files. The exact CLI line of each kind is pinned in tests/cli.rs; here the wheel must raise a
+    FootplantError subclass carrying that same message."""
+    header, rows = _csv_of(fp.read_take(SAMPLE))
+    ncol = header.count(",") + 1
+
+    def csv(name, head, body):
+        p = tmp_path / f"{name}.csv"
+        p.write_text("\n".join([head, *body]) + "\n" if head else "")
+        return name, p
+
+    def cells(r, f):
+        return ",".join(f(i, v) for i, v in enumerate(r.split(",")))
+
+    bvh = SAMPLE.read_text()
+    motion = bvh.index("MOTION")
+    frame_lines = bvh[motion:].splitlines()
+
+    def bvh_case(name, text):
+        p = tmp_path / f"{name}.bvh"
+        p.write_text(text)
+        return name, p
+
+    out = [
+        csv("empty", "", []),
+        csv("header_only", header, []),
+        csv("ragged", header, rows[:5] + [",".join(rows[5].split(",")[:4])] + rows[6:20]),
+        csv(
+            "text_in_number",
+            header,
+            rows[:3] + [cells(rows[3], lambda i, v: "left-foot" if i == 7 else v)] + rows[4:20],
+        ),
+        csv("nan_everywhere", header, [cells(r, lambda i, v: v if i == 0 else "nan") for r in rows[:20]]),
+        csv("inf", header, rows[:4] + [cells(rows[4], lambda i, v: "inf" if i == 5 else v)] + rows[5:20]),
+        csv("zeros", header, [cells(r, lambda i, v: v if i == 0 else "0") for r in rows[:20]]),
+        csv("head_only", "time,HeadX,HeadY,HeadZ", [f"{i / 30:.4f},0,1.7,2" for i in range(20)]),
+        csv("one_frame", header, rows[:1]),
+        csv("same_time", header, [cells(r, lambda i, v: "0.5" if i == 0 else v) for r in rows[:20]]),
+        csv("backwards", header, rows[:8] + [rows[9], rows[8]] + rows[10:20]),
+        csv("huge", header, rows[:2] + [cells(rows[2], lambda i, v: "1e30" if i == 1 else v)] + rows[3:20]),
+        csv(
+            "mixed_units",
+            header,
+            rows[:10]
+            + [cells(r, lambda i, v: v if i == 0 else f"{1000 * float(v):.3f}") for r in rows[10:40]],
+        ),
+        bvh_case("seven_channels", bvh.replace("CHANNELS 6", "CHANNELS 7", 1)),
+        bvh_case("truncated_motion", bvh[:motion] + "\n".join(frame_lines[: len(frame_lines) // 2]) + "\n"),
+        bvh_case(
+            "no_frame_time",
+            bvh[:motion]
+            + "\n".join(line for line in frame_lines if not line.startswith("Frame Time"))
+            + "\n",
+        ),
+        bvh_case("zero_frames", bvh[:motion] + "MOTION\nFrames: 0\nFrame Time: 0.0083333\n"),
+    ]
+    p = tmp_path / "not_azure.json"
+    p.write_text('{"something": []}')
+    out.append(("not_azure", p))
+    assert ncol > 10
+    return out
+
+
+def test_malformed_inputs_raise_typed_errors_with_the_cli_message(tmp_path):
+    if not CLI.exists():
+        pytest.skip(f"{CLI} not built (cargo build --release)")
+    seen = {}
+    for name, path in _malformed_inputs(tmp_path):
+        cli = subprocess.run(
+            [str(CLI), "detect", str(path), "-o", str(tmp_path / "out.csv")], capture_output=True, text=True
+        )
+        assert cli.returncode == 2, (name, cli.returncode, cli.stderr)
+        assert not (tmp_path / "out.csv").exists(), name
+        line = cli.stderr.strip()
+        assert line.startswith("footplant: error: ") and "\n" not in line, (name, line)
+        with pytest.raises(fp.FootplantError) as e:
+            fp.detect(fp.read_take(path))
+        assert type(e.value) is not fp.FootplantError, f"{name}: untyped {e.value}"
+        assert str(e.value) == line[len("footplant: error: ") :], name
+        seen[name] = type(e.value).__name__
+    # Each kind maps to the class a caller would catch for it.
+    assert seen["empty"] == seen["header_only"] == "TakeContentError"
+    assert seen["text_in_number"] == seen["ragged"] == "TakeFormatError"
+    assert seen["inf"] == seen["huge"] == "BadValueError"
+    models = tmp_path / "models"
+    models.mkdir()
+    full = fp.FootplantModel.default().to_json()
+    for name, text in [
+        ("model_v99", full.replace('"version":1', '"version":99', 1)),
+        ("model_truncated", full[: len(full) // 2]),
+        ("model_empty", ""),
+    ]:
+        m = models / f"{name}.json"
+        m.write_text(text)
+        cli = subprocess.run(
+            [str(CLI), "detect", str(SAMPLE), "--model", str(m), "-o", str(tmp_path / "out.csv")],
+            capture_output=True,
+            text=True,
+        )
+        assert cli.returncode == 2 and not (tmp_path / "out.csv").exists(), (name, cli.stderr)
+        with pytest.raises(fp.ModelError) as e:
+            fp.FootplantModel.load(m)
+        assert str(e.value) == cli.stderr.strip()[len("footplant: error: ") :], name
