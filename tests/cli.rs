@@ -6,42 +6,9 @@
 
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-const BIN: &str = env!("CARGO_BIN_EXE_footplant");
-
-fn run<I, S>(args: I) -> Output
-where
-    I: IntoIterator<Item = S>,
-    S: AsRef<OsStr>,
-{
-    Command::new(BIN)
-        .args(args)
-        .output()
-        .expect("the footplant binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn assert_ok(o: &Output, what: &str) {
-    assert!(
-        o.status.success(),
-        "{what}: exit {:?}, stderr: {}",
-        o.status.code(),
-        stderr(o)
-    );
-}
-
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
-}
+mod common;
+use common::*;
 
 /// Deterministic xorshift64* stream (no `rand` dependency).
 struct Rng(u64);
@@ -63,29 +30,6 @@ impl Rng {
 
 // ---------------------------------------------------------------------------------------------------------
 // Synthetic takes
-
-const V1: [&str; 20] = [
-    "HipCenter",
-    "Spine",
-    "ShoulderCenter",
-    "Head",
-    "ShoulderLeft",
-    "ElbowLeft",
-    "WristLeft",
-    "HandLeft",
-    "ShoulderRight",
-    "ElbowRight",
-    "WristRight",
-    "HandRight",
-    "HipLeft",
-    "KneeLeft",
-    "AnkleLeft",
-    "FootLeft",
-    "HipRight",
-    "KneeRight",
-    "AnkleRight",
-    "FootRight",
-];
 
 /// Joint positions of a standing adult (metres, Kinect camera space: y up, 2.5 m from the sensor).
 fn rest_pose() -> [[f64; 3]; 20] {
@@ -212,20 +156,6 @@ fn small_bvh(frames: usize) -> String {
         ));
     }
     s
-}
-
-/// A fresh temporary directory with an empty `out/` inside for outputs.
-fn workdir() -> (tempfile::TempDir, PathBuf) {
-    let d = tempfile::tempdir().unwrap();
-    let out = d.path().join("out");
-    std::fs::create_dir(&out).unwrap();
-    (d, out)
-}
-
-fn write(dir: &Path, name: &str, contents: impl AsRef<[u8]>) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, contents).unwrap();
-    p
 }
 
 // ---------------------------------------------------------------------------------------------------------
