@@ -56,26 +56,5 @@ pub fn write(dir: &Path, name: &str, contents: impl AsRef<[u8]>) -> PathBuf {
     p
 }
 
-/// The 20 joints of a Kinect v1 skeleton, in the SDK's order.
-pub const V1: [&str; 20] = [
-    "HipCenter",
-    "Spine",
-    "ShoulderCenter",
-    "Head",
-    "ShoulderLeft",
-    "ElbowLeft",
-    "WristLeft",
-    "HandLeft",
-    "ShoulderRight",
-    "ElbowRight",
-    "WristRight",
-    "HandRight",
-    "HipLeft",
-    "KneeLeft",
-    "AnkleLeft",
-    "FootLeft",
-    "HipRight",
-    "KneeRight",
-    "AnkleRight",
-    "FootRight",
-];
+/// The 20 joints of a Kinect v1 skeleton, in the SDK's order (the engine's own list).
+pub const V1: [&str; 20] = footplant::take::joints::KINECT_V1_JOINTS;
