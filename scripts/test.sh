@@ -22,6 +22,23 @@ cargo test 2>&1 | tee "$log" || rc=1
 if [ "${FOOTPLANT_SKIP_PYTHON:-0}" != 1 ]; then
   bash scripts/test_python.sh || rc=1
 fi
+# Fuzz smoke: every cargo-fuzz target built (release, ASan) and run for FOOTPLANT_FUZZ_SECONDS (default 20) over
+# its seeds, so the fuzz crate (outside the workspace) cannot rot and a quick finding fails the run. The real
+# runs are 600 s per target (docs/reliability.md). Needs the nightly toolchain and cargo-fuzz (.ci/run installs
+# it when nightly is there); skipped with a note otherwise, or with FOOTPLANT_FUZZ_SECONDS=0.
+fuzz_secs=${FOOTPLANT_FUZZ_SECONDS:-20}
+if [ "$fuzz_secs" = 0 ]; then
+  echo "note: fuzz smoke skipped (FOOTPLANT_FUZZ_SECONDS=0)"
+elif cargo +nightly --version >/dev/null 2>&1 && cargo fuzz --version >/dev/null 2>&1; then
+  if SECONDS_PER_TARGET=$fuzz_secs FUZZ_STRICT=1 bash fuzz/run.sh; then
+    echo "fuzz: ok" | tee -a target/python-results.txt
+  else
+    echo "fuzz: FAILED" | tee -a target/python-results.txt
+    rc=1
+  fi
+else
+  echo "note: nightly toolchain or cargo-fuzz missing (cargo install cargo-fuzz); fuzz smoke skipped"
+fi
 # One closing line over all test binaries (cargo prints one per binary, the last being the doc-tests') and
 # every pytest suite.
 awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i+1) ~ /^passed/) p += $i; if ($(i+1) ~ /^failed/) f += $i } }
