@@ -15,21 +15,87 @@ HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 SEEDS = HERE / "seeds"
 
-V1 = ["HipCenter", "Spine", "ShoulderCenter", "Head", "ShoulderLeft", "ElbowLeft", "WristLeft", "HandLeft",
-      "ShoulderRight", "ElbowRight", "WristRight", "HandRight", "HipLeft", "KneeLeft", "AnkleLeft", "FootLeft",
-      "HipRight", "KneeRight", "AnkleRight", "FootRight"]
+V1 = [
+    "HipCenter",
+    "Spine",
+    "ShoulderCenter",
+    "Head",
+    "ShoulderLeft",
+    "ElbowLeft",
+    "WristLeft",
+    "HandLeft",
+    "ShoulderRight",
+    "ElbowRight",
+    "WristRight",
+    "HandRight",
+    "HipLeft",
+    "KneeLeft",
+    "AnkleLeft",
+    "FootLeft",
+    "HipRight",
+    "KneeRight",
+    "AnkleRight",
+    "FootRight",
+]
 # Kinect v2 order: v1's 20 (SpineBase..FootRight) then SpineShoulder and the hand extras.
 V2_EXTRA = ["SpineShoulder", "HandTipLeft", "ThumbLeft", "HandTipRight", "ThumbRight"]
-AZURE = ["PELVIS", "SPINE_NAVEL", "SPINE_CHEST", "NECK", "CLAVICLE_LEFT", "SHOULDER_LEFT", "ELBOW_LEFT",
-         "WRIST_LEFT", "HAND_LEFT", "HANDTIP_LEFT", "THUMB_LEFT", "CLAVICLE_RIGHT", "SHOULDER_RIGHT", "ELBOW_RIGHT",
-         "WRIST_RIGHT", "HAND_RIGHT", "HANDTIP_RIGHT", "THUMB_RIGHT", "HIP_LEFT", "KNEE_LEFT", "ANKLE_LEFT",
-         "FOOT_LEFT", "HIP_RIGHT", "KNEE_RIGHT", "ANKLE_RIGHT", "FOOT_RIGHT", "HEAD", "NOSE", "EYE_LEFT", "EAR_LEFT",
-         "EYE_RIGHT", "EAR_RIGHT"]
+AZURE = [
+    "PELVIS",
+    "SPINE_NAVEL",
+    "SPINE_CHEST",
+    "NECK",
+    "CLAVICLE_LEFT",
+    "SHOULDER_LEFT",
+    "ELBOW_LEFT",
+    "WRIST_LEFT",
+    "HAND_LEFT",
+    "HANDTIP_LEFT",
+    "THUMB_LEFT",
+    "CLAVICLE_RIGHT",
+    "SHOULDER_RIGHT",
+    "ELBOW_RIGHT",
+    "WRIST_RIGHT",
+    "HAND_RIGHT",
+    "HANDTIP_RIGHT",
+    "THUMB_RIGHT",
+    "HIP_LEFT",
+    "KNEE_LEFT",
+    "ANKLE_LEFT",
+    "FOOT_LEFT",
+    "HIP_RIGHT",
+    "KNEE_RIGHT",
+    "ANKLE_RIGHT",
+    "FOOT_RIGHT",
+    "HEAD",
+    "NOSE",
+    "EYE_LEFT",
+    "EAR_LEFT",
+    "EYE_RIGHT",
+    "EAR_RIGHT",
+]
 
-REST = [[0.0, 0.95, 2.5], [0.0, 1.15, 2.5], [0.0, 1.45, 2.5], [0.0, 1.65, 2.5], [0.18, 1.42, 2.5],
-        [0.22, 1.15, 2.5], [0.24, 0.92, 2.5], [0.25, 0.85, 2.5], [-0.18, 1.42, 2.5], [-0.22, 1.15, 2.5],
-        [-0.24, 0.92, 2.5], [-0.25, 0.85, 2.5], [0.09, 0.90, 2.5], [0.10, 0.50, 2.5], [0.10, 0.10, 2.5],
-        [0.10, 0.05, 2.4], [-0.09, 0.90, 2.5], [-0.10, 0.50, 2.5], [-0.10, 0.10, 2.5], [-0.10, 0.05, 2.4]]
+REST = [
+    [0.0, 0.95, 2.5],
+    [0.0, 1.15, 2.5],
+    [0.0, 1.45, 2.5],
+    [0.0, 1.65, 2.5],
+    [0.18, 1.42, 2.5],
+    [0.22, 1.15, 2.5],
+    [0.24, 0.92, 2.5],
+    [0.25, 0.85, 2.5],
+    [-0.18, 1.42, 2.5],
+    [-0.22, 1.15, 2.5],
+    [-0.24, 0.92, 2.5],
+    [-0.25, 0.85, 2.5],
+    [0.09, 0.90, 2.5],
+    [0.10, 0.50, 2.5],
+    [0.10, 0.10, 2.5],
+    [0.10, 0.05, 2.4],
+    [-0.09, 0.90, 2.5],
+    [-0.10, 0.50, 2.5],
+    [-0.10, 0.10, 2.5],
+    [-0.10, 0.05, 2.4],
+]
 
 
 def walk(frames):
@@ -57,11 +123,16 @@ def write(target, name, data):
 def csv_seeds():
     fr = walk(24)
     head = "Timestamp," + ",".join(f"{j}X,{j}Y,{j}Z" for j in V1)
-    rows = [f"{5000 + f * 1000 / 30:.3f}," + ",".join(f"{v:.4f}" for q in p for v in q) for f, p in enumerate(fr)]
+    rows = [
+        f"{5000 + f * 1000 / 30:.3f}," + ",".join(f"{v:.4f}" for q in p for v in q) for f, p in enumerate(fr)
+    ]
     write("take_csv", "v1_walk.csv", head + "\n" + "\n".join(rows) + "\n")
     # States, floor clip plane, seconds clock, a trailing comma and a non-joint column.
-    head2 = ("time," + ",".join(f"{j}_x,{j}_y,{j}_z,{j}_state" for j in V1)
-             + ",FloorClipPlaneX,FloorClipPlaneY,FloorClipPlaneZ,FloorClipPlaneW,Action,")
+    head2 = (
+        "time,"
+        + ",".join(f"{j}_x,{j}_y,{j}_z,{j}_state" for j in V1)
+        + ",FloorClipPlaneX,FloorClipPlaneY,FloorClipPlaneZ,FloorClipPlaneW,Action,"
+    )
     rows2 = []
     for f, p in enumerate(fr[:12]):
         cells = [f"{f / 30:.4f}"]
@@ -72,16 +143,25 @@ def csv_seeds():
         rows2.append(",".join(cells))
     write("take_csv", "states_floor.csv", head2 + "\n" + "\n".join(rows2) + "\n")
     # UCalgary-style continuation headers (`Foot Left X, Y, Z`), lower body only, missing cells.
-    legs = [("Foot Left", 15), ("Ankle Left", 14), ("Knee Left", 13), ("Hip Left", 12), ("Foot Right", 19),
-            ("Ankle Right", 18), ("Knee Right", 17), ("Hip Right", 16), ("Spine Base", 0)]
+    legs = [
+        ("Foot Left", 15),
+        ("Ankle Left", 14),
+        ("Knee Left", 13),
+        ("Hip Left", 12),
+        ("Foot Right", 19),
+        ("Ankle Right", 18),
+        ("Knee Right", 17),
+        ("Hip Right", 16),
+        ("Spine Base", 0),
+    ]
     head3 = ",".join(f"{n} X, Y, Z" for n, _ in legs) + ", HipDX"
     rows3 = []
     for f, p in enumerate(fr[:12]):
         cells = []
-        for n, j in legs:
+        for _n, j in legs:
             cells += ["" if (f == 3 and j == 15) else f"{v:.4f}" for v in p[j]]
         rows3.append(",".join(cells) + ",0.2")
-    write("take_csv", "ucalgary_style.csv", head3 + "\n" + "\n".join(rows3) + "\n")
+    write("take_csv", "synthetic_v2_geometric_layout.csv", head3 + "\n" + "\n".join(rows3) + "\n")
 
 
 def text_seeds():
@@ -89,7 +169,7 @@ def text_seeds():
     lines = []
     for f, p in enumerate(fr):
         lines.append(" ".join([str(10 + 2 * f - (f == 5))] + [f"{v:.5f}" for q in p for v in q]))
-    write("take_text", "utkinect.txt", "\n".join(lines) + "\n")
+    write("take_text", "synthetic_v1_frame_id_layout.txt", "\n".join(lines) + "\n")
     # Kinect v2 stream: frame, ms, 25 x (state x y z qx qy qz qw); an empty-frame line of 177 zeros.
     lines = ["0 10 " + " ".join(["0"] * 175)]
     for f, p in enumerate(fr[:10]):
@@ -105,38 +185,90 @@ def text_seeds():
 def azure_seeds():
     fr = walk(12)
     # Map the v1 skeleton onto the Azure joints by name (mm, y down as the SDK writes it).
-    v1_of = {"PELVIS": 0, "SPINE_NAVEL": 1, "SPINE_CHEST": 1, "NECK": 2, "HEAD": 3, "NOSE": 3, "EYE_LEFT": 3,
-             "EAR_LEFT": 3, "EYE_RIGHT": 3, "EAR_RIGHT": 3, "CLAVICLE_LEFT": 2, "SHOULDER_LEFT": 4,
-             "ELBOW_LEFT": 5, "WRIST_LEFT": 6, "HAND_LEFT": 7, "HANDTIP_LEFT": 7, "THUMB_LEFT": 7,
-             "CLAVICLE_RIGHT": 2, "SHOULDER_RIGHT": 8, "ELBOW_RIGHT": 9, "WRIST_RIGHT": 10, "HAND_RIGHT": 11,
-             "HANDTIP_RIGHT": 11, "THUMB_RIGHT": 11, "HIP_LEFT": 12, "KNEE_LEFT": 13, "ANKLE_LEFT": 14,
-             "FOOT_LEFT": 15, "HIP_RIGHT": 16, "KNEE_RIGHT": 17, "ANKLE_RIGHT": 18, "FOOT_RIGHT": 19}
+    v1_of = {
+        "PELVIS": 0,
+        "SPINE_NAVEL": 1,
+        "SPINE_CHEST": 1,
+        "NECK": 2,
+        "HEAD": 3,
+        "NOSE": 3,
+        "EYE_LEFT": 3,
+        "EAR_LEFT": 3,
+        "EYE_RIGHT": 3,
+        "EAR_RIGHT": 3,
+        "CLAVICLE_LEFT": 2,
+        "SHOULDER_LEFT": 4,
+        "ELBOW_LEFT": 5,
+        "WRIST_LEFT": 6,
+        "HAND_LEFT": 7,
+        "HANDTIP_LEFT": 7,
+        "THUMB_LEFT": 7,
+        "CLAVICLE_RIGHT": 2,
+        "SHOULDER_RIGHT": 8,
+        "ELBOW_RIGHT": 9,
+        "WRIST_RIGHT": 10,
+        "HAND_RIGHT": 11,
+        "HANDTIP_RIGHT": 11,
+        "THUMB_RIGHT": 11,
+        "HIP_LEFT": 12,
+        "KNEE_LEFT": 13,
+        "ANKLE_LEFT": 14,
+        "FOOT_LEFT": 15,
+        "HIP_RIGHT": 16,
+        "KNEE_RIGHT": 17,
+        "ANKLE_RIGHT": 18,
+        "FOOT_RIGHT": 19,
+    }
     frames = []
     for f, p in enumerate(fr):
-        jp = [[round(1000 * p[v1_of[n]][0], 1), round(-1000 * p[v1_of[n]][1], 1), round(1000 * p[v1_of[n]][2], 1)]
-              for n in AZURE]
+        jp = [
+            [
+                round(1000 * p[v1_of[n]][0], 1),
+                round(-1000 * p[v1_of[n]][1], 1),
+                round(1000 * p[v1_of[n]][2], 1),
+            ]
+            for n in AZURE
+        ]
         bodies = [] if f == 4 else [{"body_id": 1, "joint_positions": jp, "joint_confidence": [2] * 32}]
-        frames.append({"frame_id": f, "timestamp_usec": 1000000 + f * 33333, "num_bodies": len(bodies),
-                       "bodies": bodies})
-    write("take_azure", "azure.json", json.dumps({"joint_names": AZURE, "frames": frames}, separators=(",", ":")))
-    write("take_azure", "azure_no_names.json",
-          json.dumps({"frames": frames[:5]}, separators=(",", ":")))
+        frames.append(
+            {
+                "frame_id": f,
+                "timestamp_usec": 1000000 + f * 33333,
+                "num_bodies": len(bodies),
+                "bodies": bodies,
+            }
+        )
+    write(
+        "take_azure",
+        "azure.json",
+        json.dumps({"joint_names": AZURE, "frames": frames}, separators=(",", ":")),
+    )
+    write("take_azure", "azure_no_names.json", json.dumps({"frames": frames[:5]}, separators=(",", ":")))
 
 
 def bvh_excerpt(text, frames):
     """The hierarchy and the first `frames` frame lines, with a matching Frames: line."""
     head, motion = text.split("MOTION", 1)
     lines = motion.strip("\n").splitlines()
-    return head + "MOTION\nFrames: %d\n%s\n%s\n" % (frames, lines[1].strip(), "\n".join(lines[2:2 + frames]))
+    body = "\n".join(lines[2 : 2 + frames])
+    return f"{head}MOTION\nFrames: {frames}\n{lines[1].strip()}\n{body}\n"
 
 
 def bvh_seeds():
     cmu = (ROOT / "data/sample/cmu_02_01_walk.bvh").read_text()
     write("take_bvh", "cmu_02_01_head.bvh", bvh_excerpt(cmu, 12))
     # A Bandai-like layout (synthetic): 6 channels on every joint, positions replacing the offsets, cm.
-    joints = [("Hips", None, (0, 93, 0)), ("UpperLeg_L", 0, (9, -5, 0)), ("LowerLeg_L", 1, (0, -42, 0)),
-              ("Foot_L", 2, (0, -40, 0)), ("Toes_L", 3, (0, -5, 12)), ("UpperLeg_R", 0, (-9, -5, 0)),
-              ("LowerLeg_R", 5, (0, -42, 0)), ("Foot_R", 6, (0, -40, 0)), ("Toes_R", 7, (0, -5, 12))]
+    joints = [
+        ("Hips", None, (0, 93, 0)),
+        ("UpperLeg_L", 0, (9, -5, 0)),
+        ("LowerLeg_L", 1, (0, -42, 0)),
+        ("Foot_L", 2, (0, -40, 0)),
+        ("Toes_L", 3, (0, -5, 12)),
+        ("UpperLeg_R", 0, (-9, -5, 0)),
+        ("LowerLeg_R", 5, (0, -42, 0)),
+        ("Foot_R", 6, (0, -40, 0)),
+        ("Toes_R", 7, (0, -5, 12)),
+    ]
     ch = "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
 
     def emit(i, depth):
@@ -185,8 +317,9 @@ def model_seeds():
     knn["points"] = knn["points"][: 12 * knn["dims"]]
     knn["labels"] = knn["labels"][:12]
     pv = m["provenance"]
-    m["provenance"] = dict(pv, command="footplant train (trimmed for fuzzing)", data=pv["data"][:1], metrics={},
-                           how_measured="")
+    m["provenance"] = dict(
+        pv, command="footplant train (trimmed for fuzzing)", data=pv["data"][:1], metrics={}, how_measured=""
+    )
     write("model", "small_model.json", json.dumps(m, separators=(",", ":")))
     no_classifiers = dict(m, knn=None, svm=None, default_method="dual")
     write("model", "thresholds_only.json", json.dumps(no_classifiers, separators=(",", ":")))
