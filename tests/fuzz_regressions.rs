@@ -188,3 +188,47 @@ fn fuzz_findings_stay_fixed() {
     }
     eprintln!("{} regression inputs replayed", all.len());
 }
+
+/// The committed fuzz seeds (fuzz/seeds/<target>/) must be inputs this build accepts: a seed refused at once
+/// (e.g. a model seed of older feature definitions after the default model was retrained) leaves its fuzzer
+/// starting from the error path only. `python3 fuzz/make_seeds.py` rewrites them.
+#[test]
+fn fuzz_seeds_are_accepted_by_this_build() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fuzz/seeds");
+    let mut n = 0;
+    for d in std::fs::read_dir(&root).unwrap().flatten() {
+        let target = d.file_name().to_string_lossy().into_owned();
+        for f in std::fs::read_dir(d.path()).unwrap().flatten() {
+            let data = std::fs::read(f.path()).unwrap();
+            let what = format!("fuzz/seeds/{target}/{}", f.file_name().to_string_lossy());
+            let ok = match target.as_str() {
+                "model" => Model::from_json(std::str::from_utf8(&data).unwrap(), &what)
+                    .map(|_| ())
+                    .map_err(|e| e.to_string()),
+                t => {
+                    let ext = match t {
+                        "take_csv" => "csv",
+                        "take_text" => "txt",
+                        "take_bvh" => "bvh",
+                        "take_azure" => "json",
+                        other => panic!("unknown fuzz target folder fuzz/seeds/{other}"),
+                    };
+                    take::read_bytes(
+                        &data,
+                        Path::new(&format!("seed.{ext}")),
+                        &ReadOptions::default(),
+                    )
+                    .map(|_| ())
+                    .map_err(|e| e.to_string())
+                }
+            };
+            assert!(
+                ok.is_ok(),
+                "{what} is refused by this build: {}",
+                ok.unwrap_err()
+            );
+            n += 1;
+        }
+    }
+    assert!(n >= 10, "only {n} seeds found under {}", root.display());
+}
