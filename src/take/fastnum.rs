@@ -389,27 +389,32 @@ mod tests {
             .collect()
     }
 
+    /// Fewer than `max_len` bytes drawn from `alphabet`: a xorshift step of `state` picks the length and seeds
+    /// an LCG for the bytes (deterministic, no `rand` dependency).
+    fn random_bytes(state: &mut u64, alphabet: &[u8], max_len: u64) -> Vec<u8> {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        let mut s = *state;
+        (0..*state % max_len)
+            .map(|_| {
+                s = s
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                alphabet[(s >> 33) as usize % alphabet.len()]
+            })
+            .collect()
+    }
+
     #[test]
     fn in_place_cells_equal_cell_parsing() {
         // A cell read where it lies in its line (bytes after it readable) gives what the cell alone gives.
         let mut state = 0x51_7CC1_B727_220Au64;
         let alphabet = b"0123456789012345678901234567890123456789..--+eE \t,xn";
         for _ in 0..100_000 {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            let n = (state % 24) as usize;
-            let mut s = state;
-            let line: Vec<u8> = (0..n)
-                .map(|_| {
-                    s = s
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    alphabet[(s >> 33) as usize % alphabet.len()]
-                })
-                .chain(*b"\n1234567890")
-                .collect();
-            let end = n;
+            let mut line = random_bytes(&mut state, alphabet, 24);
+            let end = line.len();
+            line.extend_from_slice(b"\n1234567890");
             let cell_end = memchr::memchr(b',', &line[..end]).unwrap_or(end);
             let whole = parse_f64(&line[..cell_end]);
             let at = parse_at(&line, 0, end)
@@ -479,19 +484,7 @@ mod tests {
         let mut state = 0x2545F4914F6CDD1Du64;
         let alphabet = b"ab1,.# \r\n\t";
         for _ in 0..20_000 {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            let n = (state % 40) as usize;
-            let mut s = state;
-            let data: Vec<u8> = (0..n)
-                .map(|_| {
-                    s = s
-                        .wrapping_mul(6364136223846793005)
-                        .wrapping_add(1442695040888963407);
-                    alphabet[(s >> 33) as usize % alphabet.len()]
-                })
-                .collect();
+            let data = random_bytes(&mut state, alphabet, 40);
             assert_eq!(
                 kept(fast_records(&data)),
                 kept(csv_records(&data)),
