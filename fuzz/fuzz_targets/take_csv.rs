@@ -1,5 +1,5 @@
 //! Fuzz target: bytes as a `.csv` take through `take::read_bytes`, then detection, outputs and locking
-//! when the read succeeds (see footplant_fuzz::take_bytes for the invariants checked).
+//! when the read succeeds (see fuzz/src/checks.rs for the invariants checked).
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 
