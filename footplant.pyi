@@ -287,4 +287,5 @@ def train(
     filter: str | None = None,
     svm: bool = True,
     knn: bool = True,
+    max_samples: int = 12000,
 ) -> FootplantModel: ...

@@ -255,6 +255,10 @@ struct TrainArgs {
     /// SVM feature set.
     #[arg(long, value_enum, default_value = "extended")]
     features: FeaturesArg,
+    /// Train the SVM on at most this many samples (every m-th sample of each take, m as small as the cap
+    /// allows: adjacent frames are near copies). SMO time grows about quadratically with it.
+    #[arg(long, default_value_t = footplant::svm::DEFAULT_MAX_SAMPLES as u64, value_parser = clap::value_parser!(u64).range(2..))]
+    max_samples: u64,
     /// Skip the SVM (thresholds and KNN only).
     #[arg(long)]
     no_svm: bool,
@@ -896,6 +900,9 @@ fn cmd_train(a: TrainArgs) -> Result<()> {
     };
     if a.no_svm {
         cfg.svm = None;
+    }
+    if let Some(svm) = cfg.svm.as_mut() {
+        svm.subsample = footplant::svm::Subsample::Cap(a.max_samples as usize);
     }
     cfg.default_method = match a.default_method {
         Some(m) => method(m),

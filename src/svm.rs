@@ -14,7 +14,7 @@
 //!   of the chosen cell. libsvm's built-in `probability = true` is not used: it refits five extra models on
 //!   random (frame-level) folds, whose decision values on near-duplicate frames are over-confident.
 //! * **Training volume.** [`subsample`] thins near-duplicate frames before training (default: every m-th sample
-//!   of each take, m chosen so at most 4,000 samples remain).
+//!   of each take, m chosen so at most [`DEFAULT_MAX_SAMPLES`] = 12,000 samples remain).
 //! * **Prediction** ([`SvmModel::decision`], [`SvmModel::predict_proba`]) does not go through libsvm: support
 //!   vectors are held as f32 in a contiguous array, with squared norms precomputed, so
 //!   `|x - s|^2 = |x|^2 + |s|^2 - 2 x.s`; queries are processed in blocks of [`QUERY_BLOCK`] rows against chunks
@@ -54,6 +54,19 @@ const GROUP: usize = 8;
 /// `|h_ours - h_libsvm| <= DECISION_TOLERANCE * (1 + |h_libsvm|)`. Sources of difference: f32 storage and
 /// arithmetic, support vectors rounded to 6 significant digits, and the f32 `exp` (2 ulp).
 pub const DECISION_TOLERANCE: f64 = 1e-4;
+
+/// The largest dual coefficient a trained model may have. libsvm's nu-SVC returns coefficients up to 1 / r, the
+/// C of the equivalent C-SVC; a nu below the training set's error rate drives r toward 0 (nu 0.1 on the CMU
+/// training set gave coefficients up to 844, C = 844, summing to 766,000 in absolute value). The decision value
+/// is then a difference of huge terms, and the f32 predictor's rounding (about 1e-7 of each term) moved it by up
+/// to 0.04 against an f64 re-implementation (`benches/compare_sklearn.sh`'s faithfulness check), far beyond
+/// [`DECISION_TOLERANCE`]. Cells whose models exceed this bound are chosen only when no cell stays within it
+/// (then with a note: training never fails for it); at 10 the rounding stays below about 5e-4 in h.
+pub const MAX_DUAL_COEF: f64 = 10.0;
+
+fn max_abs_coef(m: &SvmModel) -> f64 {
+    m.dual_coef().iter().fold(0.0f64, |a, c| a.max(c.abs()))
+}
 
 const DECISION_DOC: &str = "h(x) = sum_i dual_coef[i] * exp(-gamma * |z - sv_i|^2) + bias with z = (x - mean) / std; h > 0 means planted; p(planted) = 1 / (1 + exp(platt_a * h + platt_b))";
 
@@ -708,7 +721,7 @@ pub enum Subsample {
     /// Every m-th sample of each group (take), in order, starting with its first.
     Every(usize),
     /// `Every(m)` with the smallest m that leaves at most this many samples (every group keeps at least its
-    /// first sample, so more groups than this exceed it). The default (4,000): it keeps
+    /// first sample, so more groups than this exceed it). The default ([`DEFAULT_MAX_SAMPLES`]): it keeps
     /// every take, the whole time span of each, and the natural class ratio (which Platt's sigmoid learns).
     Cap(usize),
     /// At most this many samples, half per class where possible, each class thinned evenly over its samples in
@@ -716,9 +729,16 @@ pub enum Subsample {
     BalancedCap(usize),
 }
 
+/// The default training-sample cap. 12,000 rather than the 4,000 shipped before: on the evaluation protocol
+/// (docs/evaluation.md, "Training volume") 12,000 gains 1.0 point on held-out CMU subjects, 2.5 on Bandai and
+/// 0.45 on real Kinect with the same decision settings, and 20,000 gains nothing more (CMU -0.1, Bandai -1.3,
+/// real -0.6) while training takes 3x as long. SMO time grows about quadratically: a default-grid model trains
+/// in about 30 s here instead of 6 s.
+pub const DEFAULT_MAX_SAMPLES: usize = 12_000;
+
 impl Default for Subsample {
     fn default() -> Self {
-        Subsample::Cap(4000)
+        Subsample::Cap(DEFAULT_MAX_SAMPLES)
     }
 }
 
@@ -858,6 +878,9 @@ pub struct CvCell {
     pub fold_accuracy: Vec<f64>,
     /// Mean support vectors over the folds.
     pub mean_sv: f64,
+    /// Largest absolute dual coefficient over the fold models (see [`MAX_DUAL_COEF`]).
+    #[serde(default)]
+    pub max_dual_coef: f64,
     pub seconds: f64,
     pub note: Option<String>,
 }
@@ -1097,6 +1120,7 @@ pub fn train(
             let mut scored = vec![false; used.len()];
             let mut fold_acc = Vec::new();
             let mut svs = 0usize;
+            let mut max_coef = 0.0f64;
             let mut note = None;
             let mut trained_folds = 0usize;
             for f in 0..folds {
@@ -1125,6 +1149,7 @@ pub fn train(
                         break;
                     }
                 };
+                max_coef = max_coef.max(max_abs_coef(&model));
                 svs += model.n_support();
                 let te_x: Vec<f64> = te_rows
                     .iter()
@@ -1161,23 +1186,74 @@ pub fn train(
                 accuracy,
                 fold_accuracy: fold_acc,
                 mean_sv: svs as f64 / folds as f64,
+                max_dual_coef: max_coef,
                 seconds: t.elapsed().as_secs_f64(),
-                note,
+                note: note.or_else(|| {
+                    (max_coef > MAX_DUAL_COEF).then(|| {
+                        format!(
+                            "dual coefficients up to {max_coef:.1} (over {MAX_DUAL_COEF}: nu too small for this data; f32 prediction would lose precision), so chosen only if no cell is within the bound"
+                        )
+                    })
+                }),
             });
             oof.push(ok.then_some((dec, scored)));
         }
     }
     let cv_seconds = t_cv.elapsed().as_secs_f64();
-    // Best accuracy; ties go to the earlier cell (smaller nu, then smaller gamma: fewer support vectors).
-    let mut best: Option<usize> = None;
-    for (c, cell) in cells.iter().enumerate() {
-        if let Some(a) = cell.accuracy {
-            if best.is_none_or(|b| a > cells[b].accuracy.unwrap_or(f64::NEG_INFINITY) + 1e-12) {
-                best = Some(c);
+    // Best accuracy first; ties go to the earlier cell (smaller nu, then smaller gamma: fewer support vectors).
+    let mut order: Vec<usize> = (0..cells.len())
+        .filter(|&c| cells[c].accuracy.is_some())
+        .collect();
+    // Cells within the coefficient bound first, each group best accuracy first; a stable sort, so equal
+    // accuracies (the same count of the same samples) keep the grid order.
+    order.sort_by(|&a, &b| {
+        let over = |c: usize| cells[c].max_dual_coef > MAX_DUAL_COEF;
+        let acc = |c: usize| cells[c].accuracy.unwrap_or(0.0);
+        over(a).cmp(&over(b)).then(acc(b).total_cmp(&acc(a)))
+    });
+    let labels_pm: Vec<f64> = used
+        .iter()
+        .map(|&i| if y[i] { 1.0 } else { -1.0 })
+        .collect();
+    let t_fin = Instant::now();
+    let sc = Scaler::fit(x, k, &used)?;
+    let x_used = standardised(x, k, &used, &sc);
+    // The final model of the best cell; if it exceeds MAX_DUAL_COEF on all the data, the next cell's; if every
+    // one does, the first (training does not fail for it; the cell's note says so).
+    let mut chosen: Option<(usize, SvmModel, (f64, f64))> = None;
+    let mut first: Option<(usize, SvmModel, (f64, f64))> = None;
+    for &c in &order {
+        let platt = match &oof[c] {
+            Some((dec, scored)) => {
+                let (d, l): (Vec<f64>, Vec<f64>) = dec
+                    .iter()
+                    .zip(&labels_pm)
+                    .zip(scored)
+                    .filter(|(_, s)| **s)
+                    .map(|((d, l), _)| (*d, *l))
+                    .unzip();
+                sigmoid_train(&d, &l)
             }
+            None => (-1.0, 0.0),
+        };
+        let param = nu_param(feasible_nu(cells[c].nu, y, &used), cells[c].gamma, opts);
+        check_nu_svc(&labels_pm, &param)?;
+        let lm = crate::nusvc::svm_train_dense(&x_used, k, &labels_pm, &param);
+        let model = SvmModel::from_libsvm(&lm, sc.clone(), names.clone(), platt)?;
+        let big = max_abs_coef(&model);
+        if big > MAX_DUAL_COEF {
+            cells[c].note.get_or_insert_with(|| {
+                format!("final model: dual coefficients up to {big:.1} (over {MAX_DUAL_COEF})")
+            });
+            if first.is_none() {
+                first = Some((c, model, platt));
+            }
+            continue;
         }
+        chosen = Some((c, model, platt));
+        break;
     }
-    let Some(b) = best else {
+    let Some((b, model, platt)) = chosen.or(first) else {
         let why: Vec<String> = cells.iter().filter_map(|c| c.note.clone()).collect();
         return Err(invalid(format!(
             "no (nu, gamma) cell could be trained: {}",
@@ -1185,29 +1261,6 @@ pub fn train(
         )));
     };
     let (best_nu, best_gamma) = (cells[b].nu, cells[b].gamma);
-    let labels_pm: Vec<f64> = used
-        .iter()
-        .map(|&i| if y[i] { 1.0 } else { -1.0 })
-        .collect();
-    let platt = match &oof[b] {
-        Some((dec, scored)) => {
-            let (d, l): (Vec<f64>, Vec<f64>) = dec
-                .iter()
-                .zip(&labels_pm)
-                .zip(scored)
-                .filter(|(_, s)| **s)
-                .map(|((d, l), _)| (*d, *l))
-                .unzip();
-            sigmoid_train(&d, &l)
-        }
-        None => (-1.0, 0.0),
-    };
-    let t_fin = Instant::now();
-    let sc = Scaler::fit(x, k, &used)?;
-    let param = nu_param(feasible_nu(best_nu, y, &used), best_gamma, opts);
-    check_nu_svc(&labels_pm, &param)?;
-    let lm = crate::nusvc::svm_train_dense(&standardised(x, k, &used, &sc), k, &labels_pm, &param);
-    let model = SvmModel::from_libsvm(&lm, sc, names, platt)?;
     let final_train_seconds = t_fin.elapsed().as_secs_f64();
     let report = CvReport {
         n_input: n,
@@ -1602,6 +1655,39 @@ mod tests {
         assert!(worst < 5e-7, "relative error {worst:e}");
         assert_eq!(exp_neg(0.0), 1.0);
         assert!(exp_neg(-1000.0) >= 0.0 && exp_neg(-1000.0) < 1e-37);
+    }
+
+    #[test]
+    fn cells_whose_coefficients_blow_up_are_not_chosen() {
+        // A quarter of the labels flipped at random: a nu far below that error rate drives libsvm's r toward 0
+        // and the coefficients (up to 1 / r) past MAX_DUAL_COEF; that cell must be left out with a note, and
+        // the chosen model must stay within the bound.
+        let (x, mut y, g) = synthetic(6, 400, 10, 3);
+        let mut r = Rng::new(17);
+        for v in y.iter_mut() {
+            if r.uniform() < 0.25 {
+                *v = !*v;
+            }
+        }
+        let opts = SvmTrainOptions {
+            nu_grid: vec![0.01, 0.6],
+            gamma_scale_grid: vec![4.0],
+            subsample: Subsample::Cap(900),
+            ..Default::default()
+        };
+        let (m, rep) = train(&x, y.len(), 10, &y, &g, &opts).unwrap();
+        let small = &rep.cells[0];
+        assert!(small.max_dual_coef > MAX_DUAL_COEF, "{small:?}");
+        assert!(
+            small
+                .note
+                .as_deref()
+                .unwrap_or("")
+                .contains("dual coefficients up to"),
+            "{small:?}"
+        );
+        assert_eq!(rep.best_nu, 0.6);
+        assert!(max_abs_coef(&m) <= MAX_DUAL_COEF, "{}", max_abs_coef(&m));
     }
 
     #[test]

@@ -1064,6 +1064,42 @@ fn train_then_detect_with_the_model() {
 }
 
 #[test]
+fn train_max_samples_caps_the_svm_and_refuses_nonsense() {
+    let (d, out) = workdir();
+    let a = write(d.path(), "a.csv", v1_csv(&walk_frames(90, 0.0, 14)));
+    let b = write(d.path(), "b.csv", v1_csv(&walk_frames(75, 1.3, 15)));
+    let model = out.join("model.json");
+    let o = run([
+        OsStr::new("train"),
+        a.as_os_str(),
+        b.as_os_str(),
+        OsStr::new("-o"),
+        model.as_os_str(),
+        OsStr::new("--max-samples"),
+        OsStr::new("60"),
+        OsStr::new("-q"),
+    ]);
+    assert_ok(&o, "train --max-samples 60");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).expect("model is JSON");
+    // Support vectors are a subset of the (at most 60) training samples.
+    let n_sv = m["svm"]["n_sv"].as_u64().expect("n_sv");
+    assert!((1..=60).contains(&n_sv), "{n_sv} support vectors");
+    std::fs::remove_file(&model).unwrap();
+    let o = run([
+        OsStr::new("train"),
+        a.as_os_str(),
+        OsStr::new("-o"),
+        model.as_os_str(),
+        OsStr::new("--max-samples"),
+        OsStr::new("1"),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--max-samples"));
+    assert!(files_in(&out).is_empty(), "no model written");
+}
+
+#[test]
 fn method_svm_with_the_embedded_model() {
     let (d, out) = workdir();
     let input = write(d.path(), "walk.csv", v1_csv(&walk_frames(60, 0.0, 16)));

@@ -818,9 +818,10 @@ fn read_labels<'py>(py: Python<'py>, path: PathBuf, take: &Take) -> PyResult<Lab
 /// Train a model from labelled takes. `labels[i]` is a (left, right) pair of per-frame arrays for
 /// `takes[i]`; `groups[i]` (e.g. a subject id) keeps an actor out of the folds that test it during the
 /// cross-validation of nu and gamma (default: each take its own group). `simulate` > 0 turns each take into
-/// that many Kinect-like copies first (for clean mocap). Returns the model; `model.save(path)` writes it.
+/// that many Kinect-like copies first (for clean mocap). `max_samples` caps the SVM's training samples (every
+/// m-th sample of each take; as `footplant train --max-samples`). Returns the model; `model.save(path)` writes it.
 #[pyfunction]
-#[pyo3(signature = (takes, labels, *, groups=None, simulate=0, filter=None, svm=true, knn=true))]
+#[pyo3(signature = (takes, labels, *, groups=None, simulate=0, filter=None, svm=true, knn=true, max_samples=crate::svm::DEFAULT_MAX_SAMPLES))]
 #[allow(clippy::too_many_arguments)]
 fn train(
     py: Python<'_>,
@@ -831,9 +832,15 @@ fn train(
     filter: Option<&str>,
     svm: bool,
     knn: bool,
+    max_samples: usize,
 ) -> PyResult<FootplantModel> {
     if takes.is_empty() {
         return Err(invalid("train needs at least one labelled take"));
+    }
+    if max_samples < 2 {
+        return Err(invalid(format!(
+            "max_samples must be at least 2 (one per class), got {max_samples}"
+        )));
     }
     if labels.len() != takes.len() {
         return Err(invalid(format!(
@@ -900,6 +907,9 @@ fn train(
             }
             if !knn {
                 cfg.knn_points = None;
+            }
+            if let Some(o) = cfg.svm.as_mut() {
+                o.subsample = crate::svm::Subsample::Cap(max_samples);
             }
             let (mut m, _rep) = crate::train::train(&training, &cfg)?;
             m.provenance.command = "footplant.train (Python API)".into();
