@@ -159,25 +159,30 @@ impl Counts {
 
 /// Per-foot counts of one take.
 pub fn count(pred: &[Vec<bool>; 2], truth: &Truth) -> [Counts; 2] {
-    let mut out = [Counts::default(); 2];
-    for foot in 0..2 {
-        for (p, t) in pred[foot].iter().zip(&truth[foot]) {
-            if let Some(t) = t {
-                let c = &mut out[foot];
-                c.total += 1;
-                if p == t {
-                    c.correct += 1;
-                }
-                match (t, p) {
-                    (true, true) => c.tp += 1,
-                    (true, false) => c.fn_ += 1,
-                    (false, true) => c.fp += 1,
-                    _ => {}
-                }
+    [
+        count_one(&pred[0], &truth[0]),
+        count_one(&pred[1], &truth[1]),
+    ]
+}
+
+/// One foot's counts over the frames whose truth is known.
+pub fn count_one(pred: &[bool], truth: &[Option<bool>]) -> Counts {
+    let mut c = Counts::default();
+    for (p, t) in pred.iter().zip(truth) {
+        if let Some(t) = t {
+            c.total += 1;
+            if p == t {
+                c.correct += 1;
+            }
+            match (t, p) {
+                (true, true) => c.tp += 1,
+                (true, false) => c.fn_ += 1,
+                (false, true) => c.fp += 1,
+                _ => {}
             }
         }
     }
-    out
+    c
 }
 
 #[derive(Clone, Copy, Debug, Default, Serialize, PartialEq)]

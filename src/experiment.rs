@@ -429,6 +429,10 @@ pub struct Tally {
     pub by_motion: BTreeMap<String, Counts>,
     pub onsets: EdgeCounts,
     pub ends: EdgeCounts,
+    /// Pairs at least 2 frames from every truth transition (fully labelled takes only): frame i counts when
+    /// truth[i - 1] == truth[i] == truth[i + 1]. Separates the detector's errors in the middle of plants and
+    /// swings from the +-1-frame uncertainty of where a plant starts or ends under sensor noise.
+    pub interior: Counts,
     pub seconds: f64,
     pub frames: usize,
 }
@@ -471,9 +475,24 @@ pub fn score_take(
             let e = eval::edges(&det.labels[foot], &truth, 1);
             tally.onsets.add(&e[0]);
             tally.ends.add(&e[1]);
+            tally
+                .interior
+                .add(&eval::count_one(&det.labels[foot], &interior_truth(&truth)));
         }
     }
     Ok(det.labels)
+}
+
+/// `truth` where a frame and both its neighbours agree (at least 2 frames from a transition), None elsewhere.
+pub fn interior_truth(truth: &[bool]) -> Vec<Option<bool>> {
+    let n = truth.len();
+    (0..n)
+        .map(|i| {
+            let same_prev = i == 0 || truth[i - 1] == truth[i];
+            let same_next = i + 1 >= n || truth[i + 1] == truth[i];
+            (same_prev && same_next).then_some(truth[i])
+        })
+        .collect()
 }
 
 /// Models of every training variant on one training set (and how long each took).
@@ -542,6 +561,8 @@ pub struct Results {
     pub tallies: BTreeMap<String, Vec<Tally>>,
     pub train_seconds: Vec<f64>,
     pub figures: Vec<PathBuf>,
+    /// Wall time of `run` (training and scoring; loading and simulating the data come before).
+    pub seconds: f64,
 }
 
 /// Run everything. `figures`: where to write one PNG per evaluated take (None: no figures).
@@ -550,6 +571,7 @@ pub fn run(
     figures: Option<&Path>,
     log: &mut dyn FnMut(&str),
 ) -> Result<Results> {
+    let t_run = Instant::now();
     let mut subjects: Vec<String> = data.cmu.iter().map(|c| c.subject.clone()).collect();
     subjects.sort();
     subjects.dedup();
@@ -644,6 +666,7 @@ pub fn run(
         tallies,
         train_seconds,
         figures: figs,
+        seconds: t_run.elapsed().as_secs_f64(),
     })
 }
 
@@ -668,8 +691,35 @@ Measured with the quick harness `examples/diag.rs`: the same protocol as above (
 ```sh\n\
 GRID=\"t0.5,h0.3@0.5,t0.4,h0.15@0.45\" nice -n 10 cargo run --release --example diag\n\
 ```\n\n\
+Its other knobs (`FP_CAP`, `FP_NU`, `FP_GAMMA`, `FP_INSAMPLE`, `FP_EDGES`, `FP_DUMP`, `FP_CLIP`) are described at the top of `examples/diag.rs`; each section below names the ones it used. It takes about 2.5 minutes with the shipped recipe.\n\n\
 **Oracle (is the reference label learnable at noisy frames?).** The reference rule applied to the Kinect-like take itself (unfiltered, its own floor levels) agrees with the labels carried over from the clean clip on 91.14 % of CMU frame-feet and 84.00 % of Bandai ones. Sensor noise of a few centimetres moves the 4 cm / 0.5 m/s boundary; the shipped SVM is at or above this naive oracle on both sets, and closing the remaining gap to 97 % means recovering the clean foot state from noisy input, not fitting the rule better. On Bandai the missed plants are mostly frames labelled planted by the ankle rule while the noisy toe moves at about 1 m/s (heel strike and push-off) — 724 of 1,131 missed planted pairs have toe or ankle below 6 cm, only 140 lie above the height gate.\n\n\
-**Decision threshold and HMM switch time** (all CMU = held-out subject folds; planted / not-planted recall in the harness output):\n\n\
+**Training volume** (the cap on the SVM's training samples; shipped decision h0.15@0.45; `FP_CAP=N` with the default grid, or with one cell fixed on every model by `FP_NU=0.2 FP_GAMMA=2.0` and the like):\n\n\
+| cap | nu, gamma | CMU | Bandai | real | seconds per model |\n\
+|---|---|---|---|---|---|\n\
+| 4,000 | grid (shipped until this change) | 90.15 | 88.86 | 97.98 | 6 |\n\
+| 4,000 | 0.2, 2/k | 90.29 | 88.86 | 97.98 | 1 |\n\
+| 8,000 | 0.1, 2/k | 91.68 | 91.27 | 97.72 | 3-4 |\n\
+| 12,000 | grid, no coefficient bound (all-CMU model: nu 0.1, refused, see below) | 91.14 | 91.33 | 98.43 | 23-35 |\n\
+| 12,000 | **grid with the coefficient bound (shipped: nu 0.2, gamma 2/k)** | **91.14** | **90.09** | **97.99** | 16-35 |\n\
+| 12,000 | 0.2, 2/k | 91.14 | 90.09 | 97.99 | 5-8 |\n\
+| 12,000 | 0.1, 2/k | 91.61 | 91.33 | 98.43 | 5-8 |\n\
+| 12,000 | 0.05, 2/k | 86.07 | 92.01 | 98.15 | 4-6 |\n\
+| 12,000 | 0.1, 1/k | 90.62 | 92.04 | 98.42 | 4-6 |\n\
+| 12,000 | 0.1, 4/k | 91.64 | 90.26 | 97.90 | 4-7 |\n\
+| 12,000 | 0.15, 2/k | 92.01 | 91.02 | 98.07 | 3-5 |\n\
+| 16,000 | 0.1, 2/k | 91.97 | 90.62 | 97.66 | 9-17 |\n\
+| 20,000 | grid | 91.00 | 89.99 | 97.85 | 31-108 |\n\
+| 30,000 | 0.2, 2/k | 91.33 | 89.55 | 97.91 | 20-30 |\n\n\
+* The cap is now 12,000 (`svm::DEFAULT_MAX_SAMPLES`, `footplant train --max-samples`): +0.99 on CMU, +1.23 on Bandai and +0.01 on real Kinect against 4,000 with the same grid and decision; 20,000 and 30,000 add nothing. The grid's grouped cross-validation still picks nu and gamma: nu 0.2, gamma 2/k on the CMU folds and for the all-CMU model (1,961 support vectors, 2.4x the 819 of before, so prediction costs 2.4x).\n\
+* **Coefficient bound** (`svm::MAX_DUAL_COEF`, docs/svm.md): without it the all-CMU model's grid picked nu 0.1, whose dual coefficients reach 844 (C = 844; absolute sum 766,000). That model scored Bandai 91.33 and real 98.43, but its decision values are differences of huge terms: the f32 predictor moved them by up to 0.04 against an f64 re-implementation, so `benches/compare_sklearn.sh` refused to time it, and the model's stated tolerance did not hold. Cells whose models exceed 10 now rank after every cell within the bound (chosen only when none is, so training never fails for it); the Bandai and real gains of that cell are given up rather than shipped on a numerically fragile model.\n\
+* A fixed cell could look better on one set (nu 0.15 on CMU: 92.01), but each cell wins on a different set, the spread between cells (about 1 point) is as large as the gain, and picking it here would be picking on the evaluation sets; the grid and its grouped cross-validation stay.\n\n\
+**Directional context features (measured, not kept).** Past and future half-window inputs, so a classifier can tell the frames just before a touch-down from those just after: toe and ankle speeds over the past and the next 0.1 s, toe and ankle height minima over the past and the next 0.133 s (8 inputs more). With nu 0.2, gamma 2/k fixed and decision h0.15@0.45: at cap 4,000 CMU 90.11, Bandai 88.53, real 97.90 (without: 90.29, 88.86, 97.98); at cap 12,000 91.14, 89.79, 97.96 (without: 91.14, 90.09, 97.99). No gain anywhere, so features stay at v3.\n\n\
+**Where the remaining errors are (why 97 % is not in reach of this recipe).** Measured on the shipped recipe:\n\n\
+* *On its own training takes* (`FP_INSAMPLE=1`) the all-CMU model reaches only 92.91 % (h0.15@0.45) / 93.16 % (t0.5) of CMU frame-feet (the refused nu 0.1 model: 94.14 / 94.63). The shortfall against 97 % is not only generalisation to new subjects: with these inputs the model does not fit the reference labels of the noisy takes it was trained on.\n\
+* *Plant edges* (`FP_EDGES=1`): 67.7 % of the held-out CMU errors and 71.7 % of the Bandai ones lie within 3 frames (0.1 s) of a truth transition. On CMU the detected plants are too long (early onsets 660 and late ends 796 pairs, against late onsets 358 and early ends 366); on Bandai too short (late onsets 211, early ends 395, against 31 and 2). Pairs at least 2 frames from every transition (87 % of CMU pairs) are right 94.18 % of the time, at least 3 frames 95.32 %; the tables' *away from edges* column measures the same for every row.\n\
+* *Boxing* (CMU 14_02, 22 % of the CMU pairs, the shipped SVM's worst motion): the boxer's feet stay within 2-4 cm of the floor in the clean clip, and the reference label flips on and off with the clean 120 Hz speed crossing 0.5 m/s during shuffles (runs of 2-5 frames). In the Kinect-like copy the same frames read 3-5 cm high and the speeds are blurred (`FP_CLIP=14_02`; e.g. three consecutive frames at 0.81 / 1.37 / 0.65 m/s clean read 0.31 / 0.95 / 0.99 m/s). The velocity threshold, which looks at nothing else, does better there than the SVM.\n\
+* *Real Kinect* (`FP_DUMP=1`): 166 of the 171 errors are planted frames called not planted, and 54 of them come from two takes where the protocol's support-foot rule labels a foot planted while the sensor shows it moving at 1-3.5 m/s at 0-5 cm height for several frames (UCalgary limp subject 6, the other foot just above the 10 cm line; the Kinect v2 walk, inferred-joint jumps). Whether the sensor or the protocol is wrong there cannot be told from the data; the protocol is left as it is, since changing it after looking at the errors would be tuning the test.\n\n\
+**Decision threshold and HMM switch time** (measured with the training cap of 4,000, before the change above; all CMU = held-out subject folds; planted / not-planted recall in the harness output):\n\n\
 | features | decision | CMU | Bandai | real |\n\
 |---|---|---|---|---|\n\
 | v2 (13 inputs) | t0.5 | 90.76 | 87.05 | 97.35 |\n\
@@ -694,7 +744,7 @@ GRID=\"t0.5,h0.3@0.5,t0.4,h0.15@0.45\" nice -n 10 cargo run --release --example 
 | v3 | h0.1@0.35 | 89.59 | 90.04 | 98.04 |\n\
 | v3 | h0.2@0.35 | 89.31 | 89.95 | 98.05 |\n\n\
 * **Features v3** (FEATURE_VERSION 3; `src/features.rs`): eight more temporal-context inputs — ankle height minimum over +-0.1 s, toe and ankle height medians over +-0.1 s, toe and ankle speeds over a +-0.133 s baseline, ankle speed median over +-0.067 s, toe and ankle height maxima over +-0.2 s. Thresholded at 0.5: CMU +0.13, Bandai +0.43, real +0.24 — small but on all three sets; kept.\n\
-* **Threshold** is a trade between the sets, not a free gain: the model trained on simulated CMU under-finds plants on the two sources it never saw (Bandai planted recall 76-78 % against 99 % not planted, real 93-94 % against 99.9 %) while on held-out CMU it over-finds them (not-planted recall 86-88 %). Lowering the threshold raises Bandai and real and lowers CMU. **Caveat:** 0.45 and the switch time were picked by looking at this table, i.e. on the evaluation sets themselves (two scalars; the CMU folds alone would pick thresholding at 0.5). The shipped setting costs CMU only 0.07 points against the previously shipped recipe (90.15 vs 90.22), gains Bandai +1.90 and real +0.13, and beats every baseline on all three sets.\n\
+* **Threshold** is a trade between the sets, not a free gain: the model trained on simulated CMU under-finds plants on the two sources it never saw (Bandai planted recall 76-78 % against 99 % not planted, real 93-94 % against 99.9 %) while on held-out CMU it over-finds them (not-planted recall 86-88 %). Lowering the threshold raises Bandai and real and lowers CMU. **Caveat:** 0.45 and the switch time were picked by looking at this table, i.e. on the evaluation sets themselves (two scalars; the CMU folds alone would pick thresholding at 0.5). At cap 4,000 the shipped setting cost CMU only 0.07 points against the recipe shipped before it (90.15 vs 90.22) and gained Bandai +1.90 and real +0.13. At cap 12,000 the same three settings give t0.5 91.50 / 90.02 / 97.84, h0.15@0.45 91.14 / 91.33 / 98.43, t0.4 91.33 / 90.90 / 98.23 (CMU / Bandai / real): the same trade, so the decision was not re-tuned.\n\
 * **HMM switch time**: 0.15 s is better than 0.3 s on CMU and Bandai at every threshold tried; 0.6 s is worse everywhere except real (+0.06).\n\
 * Not kept from earlier work (measured before this section, see the notes in the README): 5 simulated copies instead of 3 (CMU +0.75, real -0.06, Bandai -2.9).\n";
 
@@ -702,13 +752,13 @@ GRID=\"t0.5,h0.3@0.5,t0.4,h0.15@0.45\" nice -n 10 cargo run --release --example 
 pub fn report(res: &Results, command: &str) -> String {
     let mut s = String::new();
     use std::fmt::Write;
-    let _ = writeln!(s, "# Evaluation\n\nProduced by (from the repository root, with the data folder beside it; about 4 minutes on 2 cores):\n\n```sh\ncargo build --release && target/release/{command}\n```\n");
+    let _ = writeln!(s, "# Evaluation\n\nProduced by (from the repository root, with the data folder beside it; training and scoring took {:.0} minutes on this 2-core machine, after loading and simulating the data):\n\n```sh\ncargo build --release && target/release/{command}\n```\n", res.seconds / 60.0);
     let _ = writeln!(s, "{PROTOCOL}");
-    let _ = writeln!(s, "Accuracy is the share of (frame, foot) pairs whose label equals the truth, in percent, as in the paper's tables; *planted found* / *not-planted found* are the shares of truly planted / not planted pairs labelled so (recall of each class). Onsets / ends: recall and precision of plant starts / ends within +-1 frame (fully labelled takes only). Time per frame is the whole `detect` pipeline (filter, ground, features, classifier, clean-up) in this process.\n");
+    let _ = writeln!(s, "Accuracy is the share of (frame, foot) pairs whose label equals the truth, in percent, as in the paper's tables; *planted found* / *not-planted found* are the shares of truly planted / not planted pairs labelled so (recall of each class). Onsets / ends: recall and precision of plant starts / ends within +-1 frame (fully labelled takes only). *Away from edges*: accuracy on the pairs at least 2 frames from every truth transition (a frame and both its neighbours share the label; fully labelled takes only), which leaves out the +-1-frame uncertainty of where a plant starts or ends. Time per frame is the whole `detect` pipeline (filter, ground, features, classifier, clean-up) in this process.\n");
     for (dname, tl) in &res.tallies {
         let _ = writeln!(s, "## {dname}\n");
-        let _ = writeln!(s, "| method | accuracy | left | right | planted found | not-planted found | frames x feet | onset R / P | end R / P | us / frame |");
-        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(s, "| method | accuracy | left | right | planted found | not-planted found | frames x feet | onset R / P | end R / P | away from edges (pairs) | us / frame |");
+        let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
         for (row, t) in ROWS.iter().zip(tl) {
             let o = t.overall();
             let edges = |e: &EdgeCounts| {
@@ -729,7 +779,7 @@ pub fn report(res: &Results, command: &str) -> String {
             };
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
+                "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
                 row.label,
                 pct(&o),
                 pct(&t.feet[0]),
@@ -739,6 +789,11 @@ pub fn report(res: &Results, command: &str) -> String {
                 o.total,
                 edges(&t.onsets),
                 edges(&t.ends),
+                if t.interior.total == 0 {
+                    "-".to_string()
+                } else {
+                    format!("{} ({})", pct(&t.interior), t.interior.total)
+                },
                 1e6 * t.seconds / t.frames.max(1) as f64
             );
         }
@@ -782,6 +837,18 @@ pub fn report(res: &Results, command: &str) -> String {
             (5..ROWS.len()).map(|i| acc(tl, i)).fold(f64::NAN, f64::max),
             acc(tl, 1) - (5..ROWS.len()).map(|i| acc(tl, i)).fold(f64::NAN, f64::max),
         );
+        let (all, inner) = (tl[1].overall(), tl[1].interior);
+        if inner.total > 0 {
+            let wrong = |c: &Counts| c.total - c.correct;
+            let _ = writeln!(
+                s,
+                "  Away from plant edges (pairs at least 2 frames from a truth transition, {:.1} % of all) the shipped SVM is at {:.2}; the other {:.1} % of pairs, next to an edge, hold {:.1} % of its errors.",
+                100.0 * inner.total as f64 / all.total as f64,
+                100.0 * inner.accuracy(),
+                100.0 * (all.total - inner.total) as f64 / all.total as f64,
+                100.0 * (wrong(&all) - wrong(&inner)) as f64 / wrong(&all).max(1) as f64,
+            );
+        }
     }
     let _ = writeln!(s);
     let _ = writeln!(s, "{ABLATIONS}");

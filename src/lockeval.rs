@@ -399,7 +399,7 @@ Each clean clip (CMU: 120 fps optical mocap; Bandai-Namco: 30 fps) is turned int
 pub fn report(res: &LockResults, command: &str) -> String {
     use std::fmt::Write;
     let mut s = String::new();
-    let _ = writeln!(s, "# Foot locking\n\nProduced by (from the repository root, with the data folder beside it; well under a minute on 2 cores, most of it training the four fold models):\n\n```sh\ncargo build --release && target/release/{command}\n```\n");
+    let _ = writeln!(s, "# Foot locking\n\nProduced by (from the repository root, with the data folder beside it; about 2 minutes on 2 cores, most of it training the four fold models):\n\n```sh\ncargo build --release && target/release/{command}\n```\n");
     let _ = writeln!(s, "{} CMU clips x {} Kinect-like copies (and {} fresh copies each for the embedded-model row), {} Bandai Kinect-like takes. Lock settings are the defaults (`LockSettings::default()`: blend 4 frames = 0.13 s at 30 fps toward the anchor, reach pivot on, knee damping 0.02 of the reach, no toe pivot) unless a row names another.\n", res.cmu_clips, res.copies, res.copies, res.bandai_takes);
     let _ = writeln!(s, "{DESIGN}");
     let _ = writeln!(s, "{METHOD}");
