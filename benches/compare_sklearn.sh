@@ -108,7 +108,7 @@ read -r nu gamma n_sv_fp nfeat < <("$py" -c "
 import json, sys; s = json.load(open(sys.argv[1]))['svm']; print(s['nu'], s['gamma'], s['n_sv'], len(s['features']))" "$model_json")
 echo "footplant model $model_json: nu $nu, gamma $gamma, $n_sv_fp support vectors, $nfeat features"
 
-echo "== sklearn model: NuSVC(nu=$nu, gamma=$gamma) on the same takes and features, Cap(4000) subsample (not timed)"
+echo "== sklearn model: NuSVC(nu=$nu, gamma=$gamma) on the same takes and features, Cap(12000) subsample as footplant train (not timed)"
 "$py" benches/sklearn_pipeline.py train --list "$work/train_list.txt" --model-json "$model_json" \
   -o "$work/sklearn_model.pkl" | tee "$work/train_info.json"
 

@@ -949,7 +949,8 @@ def detect(path, model, out_path, stages=None):
 
 
 # -----------------------------------------------------------------------------------------------------------
-# Training (like `footplant train --simulate 3`: the same takes, sample order, Cap(4000) subsample, nu, gamma)
+# Training (like `footplant train --simulate 3`: the same takes, sample order, Cap(12000) subsample as
+# src/svm.rs DEFAULT_MAX_SAMPLES, nu, gamma)
 # -----------------------------------------------------------------------------------------------------------
 
 
@@ -1319,7 +1320,7 @@ def main():
     t.add_argument("--model-json", required=True, help="the footplant model: features, nu and gamma")
     t.add_argument("--nu", type=float, help="override the model's nu")
     t.add_argument("--gamma", type=float, help="override the model's gamma")
-    t.add_argument("--cap", type=int, default=4000)
+    t.add_argument("--cap", type=int, default=12000)  # src/svm.rs DEFAULT_MAX_SAMPLES
     t.add_argument("-o", "--output", required=True)
     d = sub.add_parser("detect", help="run the pipeline on one take")
     d.add_argument("take")
