@@ -815,13 +815,18 @@ fn read_labels<'py>(py: Python<'py>, path: PathBuf, take: &Take) -> PyResult<Lab
     Ok((bool_array(py, &l), bool_array(py, &r)))
 }
 
+// `train`'s `max_samples` default (a literal in its signature) is the engine's.
+const _: () = assert!(crate::svm::DEFAULT_MAX_SAMPLES == 12000);
+
 /// Train a model from labelled takes. `labels[i]` is a (left, right) pair of per-frame arrays for
 /// `takes[i]`; `groups[i]` (e.g. a subject id) keeps an actor out of the folds that test it during the
 /// cross-validation of nu and gamma (default: each take its own group). `simulate` > 0 turns each take into
 /// that many Kinect-like copies first (for clean mocap). `max_samples` caps the SVM's training samples (every
 /// m-th sample of each take; as `footplant train --max-samples`). Returns the model; `model.save(path)` writes it.
 #[pyfunction]
-#[pyo3(signature = (takes, labels, *, groups=None, simulate=0, filter=None, svm=true, knn=true, max_samples=crate::svm::DEFAULT_MAX_SAMPLES))]
+// `max_samples` is written as a literal so Python's signature (and stubtest) sees the number; the assertion
+// above the doc comment keeps it equal to the engine's default.
+#[pyo3(signature = (takes, labels, *, groups=None, simulate=0, filter=None, svm=true, knn=true, max_samples=12000))]
 #[allow(clippy::too_many_arguments)]
 fn train(
     py: Python<'_>,

@@ -4,6 +4,7 @@ Run by scripts/test_python.sh against the freshly built wheel. Real takes come f
 tests that need them skip with a message when it is absent; the bundled CMU sample is always there.
 """
 
+import inspect
 import json
 import subprocess
 import threading
@@ -198,11 +199,13 @@ def test_model_round_trip_and_train(tmp_path):
 def test_train_max_samples_caps_the_svm_training_set():
     t = fp.read_take(SAMPLE)
     left, right = fp.reference_labels(t)
-    m = fp.train([t], [(left, right)], knn=False, max_samples=300)
+    # Two groups (the same take twice) so the grouped cross-validation has folds.
+    m = fp.train([t, t], [(left, right)] * 2, groups=[0, 1], knn=False, max_samples=300)
     svm = json.loads(m.to_json())["svm"]
     # Support vectors are a subset of the training samples, so the cap bounds them.
     assert 0 < svm["n_sv"] <= 300
     assert np.mean(fp.detect(t, m).left == left) > 0.85
+    assert inspect.signature(fp.train).parameters["max_samples"].default == 12000
     with pytest.raises(fp.InvalidArgumentError, match="max_samples must be at least 2"):
         fp.train([t], [(left, right)], max_samples=1)
 
