@@ -1023,24 +1023,44 @@ fn denoise_keeps_the_input_layout() {
     }
 }
 
-#[test]
-fn train_then_detect_with_the_model() {
+/// Two synthetic walks in a fresh work dir, trained into `out/model.json` with `extra` arguments: (input dir,
+/// output dir, first walk, model path, the train run).
+fn train_on_two_walks(
+    extra: &[&str],
+) -> (
+    tempfile::TempDir,
+    PathBuf,
+    PathBuf,
+    PathBuf,
+    std::process::Output,
+) {
     let (d, out) = workdir();
     let a = write(d.path(), "a.csv", v1_csv(&walk_frames(90, 0.0, 14)));
     let b = write(d.path(), "b.csv", v1_csv(&walk_frames(75, 1.3, 15)));
     let model = out.join("model.json");
-    let o = run([
+    let mut args = vec![
         OsStr::new("train"),
         a.as_os_str(),
         b.as_os_str(),
         OsStr::new("-o"),
         model.as_os_str(),
         OsStr::new("-q"),
-    ]);
+    ];
+    args.extend(extra.iter().map(OsStr::new));
+    let o = run(args);
+    (d, out, a, model, o)
+}
+
+fn read_model(p: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap()).expect("model is JSON")
+}
+
+#[test]
+fn train_then_detect_with_the_model() {
+    let (_d, out, a, model, o) = train_on_two_walks(&[]);
     assert_ok(&o, "train");
     assert_eq!(files_in(&out), vec!["model.json"]);
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).expect("model is JSON");
+    let m = read_model(&model);
     assert_eq!(m["format"].as_str(), Some("footplant-model"));
     let data = m["provenance"]["data"].as_array().expect("provenance data");
     assert_eq!(data.len(), 2, "{m}");
@@ -1065,23 +1085,9 @@ fn train_then_detect_with_the_model() {
 
 #[test]
 fn train_max_samples_caps_the_svm_and_refuses_nonsense() {
-    let (d, out) = workdir();
-    let a = write(d.path(), "a.csv", v1_csv(&walk_frames(90, 0.0, 14)));
-    let b = write(d.path(), "b.csv", v1_csv(&walk_frames(75, 1.3, 15)));
-    let model = out.join("model.json");
-    let o = run([
-        OsStr::new("train"),
-        a.as_os_str(),
-        b.as_os_str(),
-        OsStr::new("-o"),
-        model.as_os_str(),
-        OsStr::new("--max-samples"),
-        OsStr::new("60"),
-        OsStr::new("-q"),
-    ]);
+    let (_d, out, a, model, o) = train_on_two_walks(&["--max-samples", "60"]);
     assert_ok(&o, "train --max-samples 60");
-    let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).expect("model is JSON");
+    let m = read_model(&model);
     // Support vectors are a subset of the (at most 60) training samples.
     let n_sv = m["svm"]["n_sv"].as_u64().expect("n_sv");
     assert!((1..=60).contains(&n_sv), "{n_sv} support vectors");
