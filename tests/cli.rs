@@ -1101,7 +1101,7 @@ fn train_max_samples_caps_the_svm_and_refuses_nonsense() {
         OsStr::new("1"),
     ]);
     assert_eq!(o.status.code(), Some(2), "{o:?}");
-    assert!(String::from_utf8_lossy(&o.stderr).contains("--max-samples"));
+    assert!(stderr(&o).contains("--max-samples"));
     assert!(files_in(&out).is_empty(), "no model written");
 }
 
