@@ -11,6 +11,14 @@
 //!   frames of a truth transition by kind (early onset, late onset, early end, late end), the rest, and the
 //!   pairs / errors at least 2 and 3 frames from every transition.
 //! * `FP_DUMP`: print every error on the real Kinect takes with its main features.
+//! * `FP_NOISE=white:wander:coef`: uniform simulator noise (metres, AR coefficient) instead of the calibrated
+//!   one, every other effect off; `0:0:0` is the clean clips at the sensor's rate.
+//! * `FP_NOISE_SCALE=k`: the calibrated noise with every std and rate times k. `FP_FPS`: the simulated
+//!   frame rate.
+//! * `FP_TRUTH30`: label CMU and Bandai copies by the reference rule on the clean clip sampled at each copy's
+//!   frame times instead of carrying the clean 120 Hz labels over (training and scoring).
+//! * `FP_NOISE_OFF=white,wander,float,jumps,states,scale`: the calibrated simulator with those effects off.
+//! * `FP_ORACLE`: also score the reference rule applied to the Kinect-like copies themselves.
 //! * `FP_CLIP=<CMU clip>`: print every frame of that clip's first Kinect-like copy, truth, decision, and the
 //!   noisy and clean foot heights and speeds side by side.
 use footplant::classify::Method;
@@ -116,6 +124,31 @@ fn edge_histogram(pred: &[Vec<bool>; 2], truth: &eval::Truth) -> [usize; 9] {
     hist
 }
 
+/// The clean take sampled at `times` (its own clock; linear between frames, held beyond the ends).
+fn resample(clean: &footplant::take::Take, times: &[f64]) -> footplant::take::Take {
+    let nj = clean.n_joints();
+    let ct = &clean.times;
+    let mut out = clean.clone();
+    out.positions = Vec::with_capacity(times.len() * nj);
+    out.tracking = Vec::with_capacity(times.len() * nj);
+    for &t in times {
+        let i = ct.partition_point(|&c| c < t).clamp(1, ct.len() - 1);
+        let w = ((t - ct[i - 1]) / (ct[i] - ct[i - 1]).max(1e-12)).clamp(0.0, 1.0);
+        for j in 0..nj {
+            let (a, b) = (
+                clean.positions[(i - 1) * nj + j],
+                clean.positions[i * nj + j],
+            );
+            out.positions
+                .push([0, 1, 2].map(|k| a[k] + w * (b[k] - a[k])));
+            out.tracking.push(clean.tracking[i * nj + j]);
+        }
+    }
+    out.times = times.to_vec();
+    out.lines = vec![0; times.len()];
+    out
+}
+
 fn line(name: &str, c: &[eval::Counts; 2]) -> String {
     let mut o = c[0];
     o.add(&c[1]);
@@ -130,8 +163,137 @@ fn line(name: &str, c: &[eval::Counts; 2]) -> String {
 
 fn main() -> footplant::error::Result<()> {
     let data = Path::new("../shared/data");
-    let noise = footplant::simulate::NoiseParams::embedded()?;
-    let pd = experiment::load(data, &noise, 3, &mut |s| eprintln!("{s}"))?;
+    // FP_NOISE=white:wander:coef replaces the calibrated simulator by uniform noise with every other effect
+    // off (0:0:0: the clean clips resampled to the sensor rate), to measure how much of the gap is the noise.
+    let noise = match std::env::var("FP_NOISE") {
+        Ok(v) => {
+            let p: Vec<f64> = v.split(':').map(|x| x.parse().unwrap()).collect();
+            footplant::simulate::NoiseParams::uniform(p[0], p[1], p[2])
+        }
+        Err(_) => footplant::simulate::NoiseParams::embedded()?,
+    };
+    let mut noise = noise;
+    // FP_NOISE_SCALE=k: every calibrated std (white, wander, float, jump offsets) and every rate (jumps,
+    // inferred, missing) times k; 0 leaves the clip clean but keeps the sensor's clock.
+    if let Ok(v) = std::env::var("FP_NOISE_SCALE") {
+        let k: f64 = v.parse().unwrap();
+        let n = &mut noise;
+        for c in [
+            &mut n.classes.foot,
+            &mut n.classes.ankle,
+            &mut n.classes.knee,
+            &mut n.classes.hip,
+            &mut n.classes.other,
+        ] {
+            for a in [&mut c.x, &mut c.y, &mut c.z] {
+                a.white_std_m *= k;
+                a.wander_std_m *= k;
+            }
+        }
+        for s in [
+            &mut n.states.foot,
+            &mut n.states.ankle,
+            &mut n.states.knee,
+            &mut n.states.hip,
+            &mut n.states.other,
+        ] {
+            s.inferred_prob *= k;
+            s.missing_prob *= k;
+            for d in &mut s.by_depth {
+                d.inferred_prob *= k;
+                d.missing_prob *= k;
+            }
+            s.inferred_offset_std_m = s.inferred_offset_std_m.map(|x| x * k);
+        }
+        n.float.foot_std_m *= k;
+        n.float.ankle_std_m *= k;
+        for q in &mut n.jumps.enter_prob {
+            q.value *= k;
+        }
+        n.jumps.foot_offset_mean_m = n.jumps.foot_offset_mean_m.map(|x| x * k);
+        n.jumps.foot_offset_std_m = n.jumps.foot_offset_std_m.map(|x| x * k);
+        n.jumps.ankle_offset_mean_m = n.jumps.ankle_offset_mean_m.map(|x| x * k);
+        n.jumps.ankle_offset_std_m = n.jumps.ankle_offset_std_m.map(|x| x * k);
+    }
+    // FP_NOISE_OFF=a,b,...: switch single effects of the calibrated simulator off (white, wander, float,
+    // jumps, states, scale), to see which one costs the detector most.
+    if let Ok(v) = std::env::var("FP_NOISE_OFF") {
+        let n = &mut noise;
+        for what in v.split(',') {
+            match what {
+                "white" | "wander" => {
+                    for c in [
+                        &mut n.classes.foot,
+                        &mut n.classes.ankle,
+                        &mut n.classes.knee,
+                        &mut n.classes.hip,
+                        &mut n.classes.other,
+                    ] {
+                        for a in [&mut c.x, &mut c.y, &mut c.z] {
+                            if what == "white" {
+                                a.white_std_m = 0.0;
+                            } else {
+                                a.wander_std_m = 0.0;
+                            }
+                        }
+                    }
+                }
+                "float" => {
+                    n.float.foot_std_m = 0.0;
+                    n.float.ankle_std_m = 0.0;
+                }
+                "jumps" => n.jumps.enter_prob.iter_mut().for_each(|q| q.value = 0.0),
+                "states" => {
+                    for s in [
+                        &mut n.states.foot,
+                        &mut n.states.ankle,
+                        &mut n.states.knee,
+                        &mut n.states.hip,
+                        &mut n.states.other,
+                    ] {
+                        s.inferred_prob = 0.0;
+                        s.missing_prob = 0.0;
+                        s.by_depth.clear();
+                    }
+                }
+                "scale" => {
+                    n.take_scale.log_sigma = 0.0;
+                    n.take_scale.side_log_sigma = 0.0;
+                    n.take_scale.quantiles.clear();
+                    n.depth_scale.iter_mut().for_each(|d| d.scale = 1.0);
+                }
+                other => panic!("FP_NOISE_OFF: unknown effect {other}"),
+            }
+        }
+    }
+    // FP_FPS: the simulated sensor's frame rate (30 by default).
+    if let Ok(v) = std::env::var("FP_FPS") {
+        noise.timing.fps = v.parse().unwrap();
+    }
+    let mut pd = experiment::load(data, &noise, 3, &mut |s| eprintln!("{s}"))?;
+    // FP_TRUTH30: replace the labels carried over from the clean 120 Hz clip by the reference rule applied to
+    // the clean clip sampled at the copy's own frame times (the definition as it reads at the sensor's rate),
+    // for training and scoring alike (CMU and Bandai).
+    if std::env::var("FP_TRUTH30").is_ok() {
+        for clip in &mut pd.cmu {
+            let clean = footplant::take::read(
+                &data.join(format!("mocap/cmu/{}.bvh", clip.name)),
+                &Default::default(),
+            )?;
+            for (t, l) in &mut clip.copies {
+                *l = footplant::labels::reference_labels(&resample(&clean, &t.times))?;
+            }
+        }
+        for et in &mut pd.bandai {
+            let stem = et.name.split('#').next().unwrap_or("");
+            let clean = footplant::take::read(
+                &data.join(format!("mocap/bandai/{stem}.bvh")),
+                &Default::default(),
+            )?;
+            let l = footplant::labels::reference_labels(&resample(&clean, &et.take.times))?;
+            et.truth = eval::full_truth(&l);
+        }
+    }
     let mut cfg = experiment::default_recipe();
     // Experiment knobs (unset: the shipped recipe): FP_CAP training-sample cap, FP_NU / FP_GAMMA one grid cell.
     if let Some(svm) = cfg.svm.as_mut() {
@@ -166,6 +328,30 @@ fn main() -> footplant::error::Result<()> {
         }
         takes
     };
+    // FP_ORACLE: the reference rule itself applied to each Kinect-like copy (what the definition reads at the
+    // sensor's rate and noise), scored against the labels carried over from the clean clip.
+    if std::env::var("FP_ORACLE").is_ok() {
+        let mut o = [eval::Counts::default(); 2];
+        for clip in &pd.cmu {
+            for (t, l) in &clip.copies {
+                let r = footplant::labels::reference_labels(t)?;
+                let c = eval::count(&r, &eval::full_truth(l));
+                o[0].add(&c[0]);
+                o[1].add(&c[1]);
+            }
+        }
+        println!("{}", line("reference rule on the copies", &o));
+        for (name, set) in [("Bandai", &pd.bandai), ("real", &pd.real)] {
+            let mut o = [eval::Counts::default(); 2];
+            for et in set.iter() {
+                let r = footplant::labels::reference_labels(&et.take)?;
+                let c = eval::count(&r, &et.truth);
+                o[0].add(&c[0]);
+                o[1].add(&c[1]);
+            }
+            println!("{}", line(&format!("reference rule on {name}"), &o));
+        }
+    }
     let mut cmu = vec![[eval::Counts::default(); 2]; grid.len()];
     std::env::set_var("FP_PHASE", "cmu");
     for fold in 0..experiment::FOLDS {
