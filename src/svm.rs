@@ -8,7 +8,7 @@
 //!   `gamma = 1 / (2 sigma^2)`.
 //! * **Hyper-parameters** nu and gamma are chosen by cross-validation *grouped* by take or subject (a fold never
 //!   splits a group: neighbouring frames are near copies, and frame-level folds would score memorisation). Grid:
-//!   `nu` in {0.05, 0.1, 0.2, 0.3}, `gamma` in {0.5, 1, 2} / k ([`SvmTrainOptions::default`]).
+//!   `nu` in {0.05, 0.1, 0.15, 0.2, 0.3}, `gamma` in {0.5, 1, 2} / k ([`SvmTrainOptions::default`]).
 //! * **Probabilities.** Platt's sigmoid `p = 1 / (1 + exp(A h + B))`, fitted with libsvm's own Newton method
 //!   (Lin, Lin & Weng 2007, `libsvm_rs::probability::sigmoid_train`) on the *grouped* out-of-fold decision values
 //!   of the chosen cell. libsvm's built-in `probability = true` is not used: it refits five extra models on
@@ -856,7 +856,7 @@ impl Default for SvmTrainOptions {
     /// 2k, so gamma = 1/k (libsvm's default) gives typical kernel values near exp(-2); 0.5/k and 2/k bracket it.
     fn default() -> Self {
         SvmTrainOptions {
-            nu_grid: vec![0.05, 0.1, 0.2, 0.3],
+            nu_grid: vec![0.05, 0.1, 0.15, 0.2, 0.3],
             gamma_scale_grid: vec![0.5, 1.0, 2.0],
             folds: 3,
             cache_mb: 200.0,
