@@ -124,6 +124,17 @@ fn edge_histogram(pred: &[Vec<bool>; 2], truth: &eval::Truth) -> [usize; 9] {
     hist
 }
 
+/// The five joint classes of a per-class simulator table (for the noise knobs).
+fn classes<T>(c: &mut footplant::simulate::PerClass<T>) -> [&mut T; 5] {
+    [
+        &mut c.foot,
+        &mut c.ankle,
+        &mut c.knee,
+        &mut c.hip,
+        &mut c.other,
+    ]
+}
+
 /// The clean take sampled at `times` (its own clock; linear between frames, held beyond the ends).
 fn resample(clean: &footplant::take::Take, times: &[f64]) -> footplant::take::Take {
     let nj = clean.n_joints();
@@ -178,25 +189,13 @@ fn main() -> footplant::error::Result<()> {
     if let Ok(v) = std::env::var("FP_NOISE_SCALE") {
         let k: f64 = v.parse().unwrap();
         let n = &mut noise;
-        for c in [
-            &mut n.classes.foot,
-            &mut n.classes.ankle,
-            &mut n.classes.knee,
-            &mut n.classes.hip,
-            &mut n.classes.other,
-        ] {
+        for c in classes(&mut n.classes) {
             for a in [&mut c.x, &mut c.y, &mut c.z] {
                 a.white_std_m *= k;
                 a.wander_std_m *= k;
             }
         }
-        for s in [
-            &mut n.states.foot,
-            &mut n.states.ankle,
-            &mut n.states.knee,
-            &mut n.states.hip,
-            &mut n.states.other,
-        ] {
+        for s in classes(&mut n.states) {
             s.inferred_prob *= k;
             s.missing_prob *= k;
             for d in &mut s.by_depth {
@@ -222,13 +221,7 @@ fn main() -> footplant::error::Result<()> {
         for what in v.split(',') {
             match what {
                 "white" | "wander" => {
-                    for c in [
-                        &mut n.classes.foot,
-                        &mut n.classes.ankle,
-                        &mut n.classes.knee,
-                        &mut n.classes.hip,
-                        &mut n.classes.other,
-                    ] {
+                    for c in classes(&mut n.classes) {
                         for a in [&mut c.x, &mut c.y, &mut c.z] {
                             if what == "white" {
                                 a.white_std_m = 0.0;
@@ -244,13 +237,7 @@ fn main() -> footplant::error::Result<()> {
                 }
                 "jumps" => n.jumps.enter_prob.iter_mut().for_each(|q| q.value = 0.0),
                 "states" => {
-                    for s in [
-                        &mut n.states.foot,
-                        &mut n.states.ankle,
-                        &mut n.states.knee,
-                        &mut n.states.hip,
-                        &mut n.states.other,
-                    ] {
+                    for s in classes(&mut n.states) {
                         s.inferred_prob = 0.0;
                         s.missing_prob = 0.0;
                         s.by_depth.clear();
