@@ -176,14 +176,13 @@ fn main() -> footplant::error::Result<()> {
     let data = Path::new("../shared/data");
     // FP_NOISE=white:wander:coef replaces the calibrated simulator by uniform noise with every other effect
     // off (0:0:0: the clean clips resampled to the sensor rate), to measure how much of the gap is the noise.
-    let noise = match std::env::var("FP_NOISE") {
+    let mut noise = match std::env::var("FP_NOISE") {
         Ok(v) => {
             let p: Vec<f64> = v.split(':').map(|x| x.parse().unwrap()).collect();
             footplant::simulate::NoiseParams::uniform(p[0], p[1], p[2])
         }
         Err(_) => footplant::simulate::NoiseParams::embedded()?,
     };
-    let mut noise = noise;
     // FP_NOISE_SCALE=k: every calibrated std (white, wander, float, jump offsets) and every rate (jumps,
     // inferred, missing) times k; 0 leaves the clip clean but keeps the sensor's clock.
     if let Ok(v) = std::env::var("FP_NOISE_SCALE") {
