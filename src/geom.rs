@@ -142,6 +142,52 @@ pub fn exp_neg(x: f32) -> f32 {
     e * f32::from_bits((ni.wrapping_add(127) as u32) << 23)
 }
 
+/// Constants of [`exp_neg64`], shared with the explicit AVX2 copy in `svm.rs` (same bits, as for [`expf`]).
+pub(crate) mod expd {
+    /// 1.5 * 2^52: adding it rounds to an integer held in the low mantissa bits.
+    pub const MAGIC: f64 = 6_755_399_441_055_744.0;
+    /// exp(-700) ~ 1e-304, still a normal number, so `2^n` below never leaves the exponent range.
+    pub const LOW: f64 = -700.0;
+    /// ln 2 split in two (fdlibm's ln2_hi / ln2_lo): `n C1` is exact for |n| < 2^11.
+    pub const C1: f64 = 0.693_147_180_369_123_8;
+    pub const C2: f64 = 1.908_214_929_270_587_7e-10;
+    /// Taylor coefficients 1 / k! for k = 12 down to 2: on |r| <= ln 2 / 2 the truncation error is
+    /// r^13 / 13! < 2e-16, below an f64 ulp.
+    pub const P: [f64; 11] = [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+    ];
+}
+
+/// `exp(x)` for `x <= 0` in f64, branch-free like [`exp_neg`] (for the f64 SVM predictor, whose models need
+/// more than f32's precision): the same range reduction with a degree-12 polynomial, a few ulp, clamped below at
+/// -700.
+#[inline(always)]
+pub fn exp_neg64(x: f64) -> f64 {
+    use expd::*;
+    let x = if x < LOW { LOW } else { x };
+    let x = if x > 0.0 { 0.0 } else { x };
+    let t = x * std::f64::consts::LOG2_E + MAGIC;
+    let n = t - MAGIC;
+    let ni = (t.to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64);
+    let r = x - n * C1 - n * C2;
+    let mut p = P[0];
+    for c in &P[1..] {
+        p = p * r + c;
+    }
+    let e = p * r * r + r + 1.0;
+    e * f64::from_bits((ni.wrapping_add(1023) as u64) << 52)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

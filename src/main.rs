@@ -959,7 +959,7 @@ fn cmd_train(a: TrainArgs) -> Result<()> {
             model.thresholds.speed_mps,
             model.thresholds.dual_height_m,
             model.thresholds.dual_speed_mps,
-            model.svm.as_ref().map(|m| format!("; svm nu {} gamma {:.4}, {} support vectors", m.nu(), m.gamma(), m.n_support())).unwrap_or_default()
+            model.svm.as_ref().map(|m| format!("; svm nu {} gamma {:.4}, {} support vectors, predicted in {}", m.nu(), m.gamma(), m.n_support(), m.precision().name())).unwrap_or_default()
         );
     }
     footplant::output::write_atomic(&a.output, model.to_json().as_bytes())

@@ -16,18 +16,20 @@
 //! * **Training volume.** [`subsample`] thins near-duplicate frames before training (default: every m-th sample
 //!   of each take, m chosen so at most [`DEFAULT_MAX_SAMPLES`] = 12,000 samples remain).
 //! * **Prediction** ([`SvmModel::decision`], [`SvmModel::predict_proba`]) does not go through libsvm: support
-//!   vectors are held as f32 in a contiguous array, with squared norms precomputed, so
+//!   vectors are held in a contiguous array, with squared norms precomputed, so
 //!   `|x - s|^2 = |x|^2 + |s|^2 - 2 x.s`; queries are processed in blocks of [`QUERY_BLOCK`] rows against chunks
 //!   of [`SV_CHUNK`] support vectors (a chunk of support vectors stays in cache while the whole query block
-//!   uses it), with a vectorisable f32 `exp`. It agrees with libsvm's `predict_values` on the same model to
-//!   within [`DECISION_TOLERANCE`] (test `dense_decision_matches_libsvm_*`).
+//!   uses it), with a vectorisable `exp`. The arithmetic is f32 unless the model's dual coefficients exceed
+//!   [`MAX_DUAL_COEF`] (then its decision values are differences of large terms, and f32 rounding would move
+//!   them): such models are predicted in f64 ([`SvmModel::precision`]). Either way it agrees with libsvm's
+//!   `predict_values` on the same model to within [`DECISION_TOLERANCE`] (tests `dense_decision_matches_libsvm_*`).
 //!
 //! Sign convention: the model stores `dual_coef[i] = a_i y_i` with `y = +1` for *planted*, and `bias = b`, so
 //! `h(x) = sum_i dual_coef[i] K(s_i, x) + bias > 0` means planted whatever label order libsvm used internally.
 
 use crate::error::{Error, Result};
 use crate::features::{FeatureSet, Features, PAPER_NAMES};
-use crate::geom::exp_neg;
+use crate::geom::{exp_neg, exp_neg64};
 use libsvm_rs::predict::predict_values;
 use libsvm_rs::probability::{sigmoid_predict, sigmoid_train};
 use libsvm_rs::{check_parameter, KernelType, SvmNode, SvmParameter, SvmProblem, SvmType};
@@ -35,8 +37,11 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-/// Version of the serialised [`SvmModel`] layout.
-pub const SVM_FORMAT_VERSION: u32 = 1;
+/// Version of the serialised [`SvmModel`] layout. Version 2 stores the support vectors of f64-predicted models
+/// unrounded and the others to 7 significant digits (version 1 held every support vector as a 6-digit f32);
+/// this footplant reads both, and a footplant that reads only version 1 refuses a version 2 file rather than
+/// predicting it in f32.
+pub const SVM_FORMAT_VERSION: u32 = 2;
 
 /// Query rows processed together by the dense predictor.
 pub const QUERY_BLOCK: usize = 64;
@@ -49,20 +54,30 @@ const LANES: usize = 8;
 /// support vectors fill nine of the sixteen registers).
 #[cfg(target_arch = "x86_64")]
 const GROUP: usize = 8;
+/// Groups of `LANES` support vectors whose terms the f32 predictor sums in f32 before adding them up in f64.
+const FLUSH: usize = 4;
+/// f64 lanes in an AVX2 register (the f64 predictor steps through the same padded layout four at a time).
+const LANES64: usize = 4;
 
 /// Stated agreement of [`SvmModel::decision`] with libsvm-rs's `predict_values` on the same trained model:
-/// `|h_ours - h_libsvm| <= DECISION_TOLERANCE * (1 + |h_libsvm|)`. Sources of difference: f32 storage and
-/// arithmetic, support vectors rounded to 6 significant digits, and the f32 `exp` (2 ulp).
-pub const DECISION_TOLERANCE: f64 = 1e-4;
+/// `|h_ours - h_libsvm| <= DECISION_TOLERANCE * (1 + |h_libsvm|)`. Sources of difference, for f32-predicted
+/// models: f32 storage and arithmetic, support vectors rounded to 7 significant digits, and the f32 `exp` (2 ulp);
+/// for f64-predicted models, f64 rounding only. The f32 errors grow with the dual coefficients: at
+/// [`MAX_DUAL_COEF`] they reach about 1.5e-4 (measured 1.1e-4 at coefficients up to 15.4, docs/svm.md), which
+/// is why this is 2e-4 (it was 1e-4 while f32 models were held to coefficients of 10); a probability moves by at
+/// most 0.6 times as much.
+pub const DECISION_TOLERANCE: f64 = 2e-4;
 
-/// The largest dual coefficient a trained model may have. libsvm's nu-SVC returns coefficients up to 1 / r, the
-/// C of the equivalent C-SVC; a nu below the training set's error rate drives r toward 0 (nu 0.1 on the CMU
+/// The largest dual coefficient a model predicted in f32 may have; models beyond it are predicted in f64, at
+/// about half the speed (docs/svm.md, "Precision"). libsvm's nu-SVC returns coefficients up to 1 / r, the C of
+/// the equivalent C-SVC; a nu below the training set's error rate drives r toward 0 (nu 0.1 on the CMU
 /// training set gave coefficients up to 844, C = 844, summing to 766,000 in absolute value). The decision value
-/// is then a difference of huge terms, and the f32 predictor's rounding (about 1e-7 of each term) moved it by up
-/// to 0.04 against an f64 re-implementation (`benches/compare_sklearn.sh`'s faithfulness check), far beyond
-/// [`DECISION_TOLERANCE`]. Cells whose models exceed this bound are chosen only when no cell stays within it
-/// (then with a note: training never fails for it); at 10 the rounding stays below about 5e-4 in h.
-pub const MAX_DUAL_COEF: f64 = 10.0;
+/// is then a difference of huge terms, and f32 rounding (about 1e-7 of each term) moved it by up to 0.04
+/// against an f64 re-implementation (`benches/compare_sklearn.sh`'s faithfulness check). Until format 2 the
+/// bound was 10 and cells past it were ranked after every cell within it, which overrode cross-validation's
+/// choice of nu 0.15 (coefficients up to 15.4) for the shipped model; now the choice stands, the f32 kernel
+/// sums its terms in f64 (10x less error near the bound) and the precision follows the model.
+pub const MAX_DUAL_COEF: f64 = 20.0;
 
 fn max_abs_coef(m: &SvmModel) -> f64 {
     m.dual_coef().iter().fold(0.0f64, |a, c| a.max(c.abs()))
@@ -74,13 +89,15 @@ fn invalid(msg: impl Into<String>) -> Error {
     Error::InvalidArgument(msg.into())
 }
 
-/// Round to 6 significant digits (support vectors in model files; see [`SvmModel`]).
-fn round6(v: f64) -> f64 {
+/// Round to 7 significant digits (support vectors of f32-predicted models in model files; see [`SvmModel`]):
+/// about f32's own precision, so the file holds no digits the predictor drops. Six digits, as in format 1,
+/// moved decision values by 1.4e-5 at coefficients up to 5.4, most of the f32 predictor's error there.
+fn round7(v: f64) -> f64 {
     if v == 0.0 || !v.is_finite() {
         return v;
     }
     let e = v.abs().log10().floor() as i32;
-    let scale = 10f64.powi(5 - e);
+    let scale = 10f64.powi(6 - e);
     if scale.is_finite() && scale > 0.0 {
         (v * scale).round() / scale
     } else {
@@ -150,6 +167,13 @@ impl Scaler {
         self.mean.len()
     }
 
+    /// Standardise one row into `out` (f64).
+    fn transform_row_f64(&self, row: &[f64], out: &mut [f64]) {
+        for (((o, v), m), s) in out.iter_mut().zip(row).zip(&self.mean).zip(&self.std) {
+            *o = (v - m) / s;
+        }
+    }
+
     /// Standardise one row into `out` (f32).
     fn transform_row_f32(&self, row: &[f64], out: &mut [f32]) {
         for (((o, v), m), s) in out.iter_mut().zip(row).zip(&self.mean).zip(&self.std) {
@@ -193,8 +217,9 @@ struct SvmModelFile {
     gamma: f64,
     n_sv: usize,
     dims: usize,
-    /// Standardised support vectors, row-major `n_sv x dims`, rounded to 6 significant digits.
-    support_vectors: Vec<f32>,
+    /// Standardised support vectors, row-major `n_sv x dims`: rounded to 7 significant digits for a model
+    /// predicted in f32, unrounded for one predicted in f64 (see [`MAX_DUAL_COEF`]).
+    support_vectors: Vec<f64>,
     dual_coef: Vec<f64>,
     bias: f64,
     platt_a: f64,
@@ -202,19 +227,56 @@ struct SvmModelFile {
 }
 
 /// A trained nu-SVC, self-contained: the feature names it expects (in order), the scaler, the hyper-parameters,
-/// the support vectors (standardised, f32, rounded to 6 significant digits: about 10 characters a number in
-/// JSON, and the rounding moves decision values by far less than [`DECISION_TOLERANCE`]), the dual coefficients
+/// the support vectors (standardised; for an f32-predicted model rounded to 7 significant digits, about 11
+/// characters a number in JSON, moving decision values by far less than [`DECISION_TOLERANCE`]), the dual coefficients
 /// `a_i y_i` (planted = +1), the bias and Platt's A, B. Deserialising validates every length and value, so a
 /// corrupt model file is an error, never a panic at prediction time.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "SvmModelFile", into = "SvmModelFile")]
 pub struct SvmModel {
     file: SvmModelFile,
-    /// Support vectors transposed to feature-major (`dims x n_sv`) for the predictor's inner loop.
+    /// Support vectors transposed to feature-major (`dims x n_sv`) for the predictor's inner loop (empty when
+    /// the model is predicted in f64).
     sv_t: Vec<f32>,
     /// Squared norms of the (rounded, f32) support vectors.
     sv_norm: Vec<f32>,
     coef32: Vec<f32>,
+    /// The same layout in f64, for models whose coefficients exceed [`MAX_DUAL_COEF`].
+    wide: Option<Wide>,
+}
+
+/// [`SvmModel`]'s f64 predictor layout: feature-major support vectors, their squared norms and the coefficients,
+/// padded like the f32 layout.
+#[derive(Clone, Debug, PartialEq)]
+struct Wide {
+    sv_t: Vec<f64>,
+    sv_norm: Vec<f64>,
+    coef: Vec<f64>,
+}
+
+/// The arithmetic a model is predicted in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Precision {
+    F32,
+    F64,
+}
+
+impl Precision {
+    /// f64 when some dual coefficient exceeds [`MAX_DUAL_COEF`].
+    fn for_coefficients(coef: &[f64]) -> Precision {
+        if coef.iter().any(|c| c.abs() > MAX_DUAL_COEF) {
+            Precision::F64
+        } else {
+            Precision::F32
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
 }
 
 impl From<SvmModel> for SvmModelFile {
@@ -232,9 +294,9 @@ impl TryFrom<SvmModelFile> for SvmModel {
 
 impl SvmModel {
     fn from_file(f: SvmModelFile) -> std::result::Result<SvmModel, String> {
-        if f.format_version != SVM_FORMAT_VERSION {
+        if !(1..=SVM_FORMAT_VERSION).contains(&f.format_version) {
             return Err(format!(
-                "SVM layout version {}, this footplant reads version {SVM_FORMAT_VERSION}",
+                "SVM layout version {}, this footplant reads versions 1 to {SVM_FORMAT_VERSION}",
                 f.format_version
             ));
         }
@@ -274,25 +336,65 @@ impl SvmModel {
         }
         // Internal layout: feature-major, the support-vector count padded to a multiple of LANES with zero
         // vectors of coefficient 0 (they add exactly 0), so the kernel loop has no remainders.
+        let p = Precision::for_coefficients(&f.dual_coef);
+        Ok(SvmModel::laid_out(f, p))
+    }
+
+    /// The predictor's internal layout for `f` (already validated) in precision `p`.
+    fn laid_out(f: SvmModelFile, p: Precision) -> SvmModel {
+        let d = f.dims;
         let m = f.n_sv;
         let mp = m.div_ceil(LANES) * LANES;
+        if p == Precision::F64 {
+            let mut sv_t = vec![0f64; mp * d];
+            let mut sv_norm = vec![0f64; mp];
+            for i in 0..m {
+                let row = &f.support_vectors[i * d..(i + 1) * d];
+                for (c, v) in row.iter().enumerate() {
+                    sv_t[c * mp + i] = *v;
+                }
+                sv_norm[i] = row.iter().map(|v| v * v).sum();
+            }
+            let mut coef = f.dual_coef.clone();
+            coef.resize(mp, 0.0);
+            return SvmModel {
+                file: f,
+                sv_t: Vec::new(),
+                sv_norm: Vec::new(),
+                coef32: Vec::new(),
+                wide: Some(Wide {
+                    sv_t,
+                    sv_norm,
+                    coef,
+                }),
+            };
+        }
         let mut sv_t = vec![0f32; mp * d];
         let mut sv_norm = vec![0f32; mp];
         for i in 0..m {
             let row = &f.support_vectors[i * d..(i + 1) * d];
             for (c, v) in row.iter().enumerate() {
-                sv_t[c * mp + i] = *v;
+                sv_t[c * mp + i] = *v as f32;
             }
-            sv_norm[i] = row.iter().map(|v| v * v).sum();
+            sv_norm[i] = row.iter().map(|v| (*v as f32) * (*v as f32)).sum();
         }
         let mut coef32: Vec<f32> = f.dual_coef.iter().map(|c| *c as f32).collect();
         coef32.resize(mp, 0.0);
-        Ok(SvmModel {
+        SvmModel {
             file: f,
             sv_t,
             sv_norm,
             coef32,
-        })
+            wide: None,
+        }
+    }
+
+    /// The same model predicted in `p` whatever its coefficients: for measurements of what each precision
+    /// costs and loses (`examples/precision.rs`). Forcing f32 on a model past [`MAX_DUAL_COEF`] gives up the
+    /// stated [`DECISION_TOLERANCE`].
+    #[doc(hidden)]
+    pub fn with_precision(&self, p: Precision) -> SvmModel {
+        SvmModel::laid_out(self.file.clone(), p)
     }
 
     /// Build from a two-class libsvm-rs nu-SVC model trained on standardised data labelled +1 (planted) / -1.
@@ -314,14 +416,17 @@ impl SvmModel {
         };
         // libsvm's decision is positive for its first label.
         let sign = if model.label[0] == 1 { 1.0 } else { -1.0 };
+        let dual_coef: Vec<f64> = coef.iter().map(|c| sign * c).collect();
+        // Rounding is harmless only where f32 arithmetic would lose as much anyway.
+        let wide = Precision::for_coefficients(&dual_coef) == Precision::F64;
         let d = scaler.dims();
         let mut sv = Vec::with_capacity(model.sv.len() * d);
         for nodes in &model.sv {
-            let mut row = vec![0f32; d];
+            let mut row = vec![0f64; d];
             for nd in nodes {
                 let c = nd.index as usize;
                 if nd.index >= 1 && c <= d {
-                    row[c - 1] = round6(nd.value) as f32;
+                    row[c - 1] = if wide { nd.value } else { round7(nd.value) };
                 }
             }
             sv.extend_from_slice(&row);
@@ -336,7 +441,7 @@ impl SvmModel {
             n_sv: model.sv.len(),
             dims: d,
             support_vectors: sv,
-            dual_coef: coef.iter().map(|c| sign * c).collect(),
+            dual_coef,
             bias: -sign * rho,
             platt_a: platt.0,
             platt_b: platt.1,
@@ -363,7 +468,17 @@ impl SvmModel {
         self.file.n_sv
     }
     /// Standardised support vectors, row-major `n_support x dims`.
-    pub fn support_vectors(&self) -> &[f32] {
+    /// The arithmetic [`SvmModel::decision`] uses for this model (f64 when a dual coefficient exceeds
+    /// [`MAX_DUAL_COEF`]).
+    pub fn precision(&self) -> Precision {
+        if self.wide.is_some() {
+            Precision::F64
+        } else {
+            Precision::F32
+        }
+    }
+
+    pub fn support_vectors(&self) -> &[f64] {
         &self.file.support_vectors
     }
     pub fn dual_coef(&self) -> &[f64] {
@@ -387,14 +502,21 @@ impl SvmModel {
             )));
         }
         let n = x_std.len() / d;
+        if x_std.iter().any(|v| !v.is_finite()) {
+            return Err(invalid("standardised features contain a non-finite value"));
+        }
         let mut out = vec![0.0; n];
+        if let Some(w) = &self.wide {
+            for (b, rows) in x_std.chunks(QUERY_BLOCK * d).enumerate() {
+                let r = rows.len() / d;
+                self.decision_block64(w, rows, r, &mut out[b * QUERY_BLOCK..b * QUERY_BLOCK + r]);
+            }
+            return Ok(out);
+        }
         let mut block = vec![0f32; QUERY_BLOCK * d];
         for (b, rows) in x_std.chunks(QUERY_BLOCK * d).enumerate() {
             let r = rows.len() / d;
             for (o, v) in block.iter_mut().zip(rows) {
-                if !v.is_finite() {
-                    return Err(invalid("standardised features contain a non-finite value"));
-                }
                 *o = *v as f32;
             }
             self.decision_block(
@@ -423,6 +545,22 @@ impl SvmModel {
             )));
         }
         let mut out = vec![0.0; n];
+        if let Some(w) = &self.wide {
+            let mut block = vec![0f64; QUERY_BLOCK * d];
+            for (b, rows) in x_raw.chunks(QUERY_BLOCK * d).enumerate() {
+                let r = rows.len() / d;
+                for (src, dst) in rows.chunks_exact(d).zip(block.chunks_exact_mut(d)) {
+                    self.file.scaler.transform_row_f64(src, dst);
+                }
+                self.decision_block64(
+                    w,
+                    &block[..r * d],
+                    r,
+                    &mut out[b * QUERY_BLOCK..b * QUERY_BLOCK + r],
+                );
+            }
+            return Ok(out);
+        }
         let mut block = vec![0f32; QUERY_BLOCK * d];
         for (b, rows) in x_raw.chunks(QUERY_BLOCK * d).enumerate() {
             let r = rows.len() / d;
@@ -525,7 +663,7 @@ impl SvmModel {
 
     /// [`SvmModel::decision_block_impl`] written out in AVX2 intrinsics, eight queries at a time: the same
     /// operations in the same order on each lane (separate multiplies and adds, as the compiler emits for the
-    /// generic loop: Rust never fuses them into FMAs), so the same bits (test `avx2_kernel_is_bit_identical`),
+    /// generic loop: Rust never fuses them into FMAs), so the same bits (test `avx2_kernels_match_the_generic_loops`),
     /// in about half the instructions of the compiler's own vectorisation of that loop (docs/benchmarks.md).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
@@ -573,6 +711,11 @@ impl SvmModel {
                     }
                 }
                 let q: [__m256; GROUP] = std::array::from_fn(|k| _mm256_set1_ps(qn[rr[k]]));
+                // The terms are summed in f32 over FLUSH groups of support vectors, then in f64 (each 8-lane
+                // f32 sum as two 4-lane halves): a whole chunk summed in f32 lost 1e-3 in h on a model near
+                // MAX_DUAL_COEF (docs/svm.md), ten times the f32 kernel's other errors together; summing every
+                // term in f64 cost 15 % of the kernel's time, this 4 %.
+                let mut s64 = [_mm256_setzero_pd(); 2 * GROUP];
                 let mut s = [zero; GROUP];
                 let xbp = xb.as_ptr();
                 for j in (c0..c1).step_by(LANES) {
@@ -596,12 +739,26 @@ impl SvmModel {
                             _mm256_mul_ps(co, exp_neg_avx2(_mm256_mul_ps(neg_g, dd))),
                         );
                     }
+                    if ((j - c0) / LANES) % FLUSH == FLUSH - 1 || j + LANES >= c1 {
+                        for k in 0..GROUP {
+                            s64[2 * k] = _mm256_add_pd(
+                                s64[2 * k],
+                                _mm256_cvtps_pd(_mm256_castps256_ps128(s[k])),
+                            );
+                            s64[2 * k + 1] = _mm256_add_pd(
+                                s64[2 * k + 1],
+                                _mm256_cvtps_pd(_mm256_extractf128_ps(s[k], 1)),
+                            );
+                            s[k] = zero;
+                        }
+                    }
                 }
                 for k in 0..GROUP {
                     if k == 0 || rr[k] != rr[k - 1] {
-                        let mut lanes = [0f32; LANES];
-                        _mm256_storeu_ps(lanes.as_mut_ptr(), s[k]);
-                        h[rr[k]] += lanes.iter().sum::<f32>() as f64;
+                        let mut lanes = [0f64; LANES];
+                        _mm256_storeu_pd(lanes.as_mut_ptr(), s64[2 * k]);
+                        _mm256_storeu_pd(lanes.as_mut_ptr().add(LANES64), s64[2 * k + 1]);
+                        h[rr[k]] += lanes.iter().sum::<f64>();
                     }
                 }
             }
@@ -630,6 +787,7 @@ impl SvmModel {
                 let r2 = (r + 1).min(rows - 1);
                 let (x1, x2) = (&xq[r * d..(r + 1) * d], &xq[r2 * d..(r2 + 1) * d]);
                 let (q1, q2) = (qn[r], qn[r2]);
+                let (mut t1, mut t2) = ([0f64; LANES], [0f64; LANES]);
                 let mut s1 = [0f32; LANES];
                 let mut s2 = [0f32; LANES];
                 for j in (c0..c1).step_by(LANES) {
@@ -656,11 +814,156 @@ impl SvmModel {
                         s1[l] += co[l] * exp_neg(-g * d1);
                         s2[l] += co[l] * exp_neg(-g * d2);
                     }
+                    // In f64 every FLUSH groups, as the AVX2 kernel does.
+                    if ((j - c0) / LANES) % FLUSH == FLUSH - 1 || j + LANES >= c1 {
+                        for l in 0..LANES {
+                            t1[l] += s1[l] as f64;
+                            t2[l] += s2[l] as f64;
+                        }
+                        s1 = [0.0; LANES];
+                        s2 = [0.0; LANES];
+                    }
                 }
-                h[r] += s1.iter().sum::<f32>() as f64;
+                h[r] += t1.iter().sum::<f64>();
                 if r2 != r {
-                    h[r2] += s2.iter().sum::<f32>() as f64;
+                    h[r2] += t2.iter().sum::<f64>();
                 }
+            }
+            c0 = c1;
+        }
+        for r in 0..rows {
+            out[r] = h[r] + self.file.bias;
+        }
+    }
+
+    /// [`SvmModel::decision_block`] in f64, for models whose coefficients exceed [`MAX_DUAL_COEF`]: the same
+    /// loops with four lanes a register, and [`exp_neg64`].
+    fn decision_block64(&self, w: &Wide, xq: &[f64], rows: usize, out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports AVX2 and FMA, checked just above.
+                unsafe { self.decision_block64_avx2(w, xq, rows, out) };
+                return;
+            }
+        }
+        self.decision_block64_impl(w, xq, rows, out)
+    }
+
+    /// [`SvmModel::decision_block64_impl`] in AVX2 intrinsics, eight queries at a time. Unlike the f32 kernel it
+    /// fuses multiplies and adds (FMA): that halves the dot products' instructions, which matters at four
+    /// lanes a register, and the results differ from the generic loop's by f64 rounding only (test
+    /// `avx2_kernels_match_the_generic_loops` bounds it), far inside [`DECISION_TOLERANCE`]. The generic loop cannot
+    /// fuse: on CPUs without FMA, `mul_add` is a slow library call.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn decision_block64_avx2(&self, w: &Wide, xq: &[f64], rows: usize, out: &mut [f64]) {
+        use std::arch::x86_64::*;
+        let d = self.dims();
+        let mp = w.coef.len();
+        if rows == 0
+            || rows > QUERY_BLOCK
+            || xq.len() < rows * d
+            || out.len() < rows
+            || !mp.is_multiple_of(LANES)
+            || w.sv_t.len() < d * mp
+            || w.sv_norm.len() < mp
+        {
+            return self.decision_block64_impl(w, xq, rows, out);
+        }
+        let mut qn = [0f64; QUERY_BLOCK];
+        for r in 0..rows {
+            qn[r] = xq[r * d..(r + 1) * d].iter().map(|v| v * v).sum();
+        }
+        let neg_g = _mm256_set1_pd(-self.file.gamma);
+        let two = _mm256_set1_pd(2.0);
+        let zero = _mm256_setzero_pd();
+        let (sv, sn_all, co_all) = (w.sv_t.as_ptr(), w.sv_norm.as_ptr(), w.coef.as_ptr());
+        let mut h = [0f64; QUERY_BLOCK];
+        let mut xb: Vec<__m256d> = vec![zero; GROUP * d];
+        let mut c0 = 0;
+        while c0 < mp {
+            let c1 = (c0 + SV_CHUNK).min(mp);
+            for r in (0..rows).step_by(GROUP) {
+                let rr: [usize; GROUP] = std::array::from_fn(|k| (r + k).min(rows - 1));
+                for (k, &row) in rr.iter().enumerate() {
+                    for f in 0..d {
+                        xb[k * d + f] = _mm256_set1_pd(xq[row * d + f]);
+                    }
+                }
+                let q: [__m256d; GROUP] = std::array::from_fn(|k| _mm256_set1_pd(qn[rr[k]]));
+                let mut s = [zero; GROUP];
+                let xbp = xb.as_ptr();
+                for j in (c0..c1).step_by(LANES64) {
+                    let mut a = [zero; GROUP];
+                    for f in 0..d {
+                        // SAFETY: f * mp + j + LANES64 <= d * mp <= sv_t.len() (j + LANES64 <= mp, as mp is
+                        // a multiple of LANES and so of LANES64), and k * d + f < GROUP * d = xb.len().
+                        let col = _mm256_loadu_pd(sv.add(f * mp + j));
+                        for k in 0..GROUP {
+                            a[k] = _mm256_fmadd_pd(*xbp.add(k * d + f), col, a[k]);
+                        }
+                    }
+                    // SAFETY: j + LANES64 <= mp <= sv_norm.len() == coef.len().
+                    let sn = _mm256_loadu_pd(sn_all.add(j));
+                    let co = _mm256_loadu_pd(co_all.add(j));
+                    for k in 0..GROUP {
+                        let dd = _mm256_fnmadd_pd(two, a[k], _mm256_add_pd(q[k], sn));
+                        let dd = _mm256_max_pd(dd, zero);
+                        s[k] = _mm256_fmadd_pd(co, exp_neg64_avx2(_mm256_mul_pd(neg_g, dd)), s[k]);
+                    }
+                }
+                for k in 0..GROUP {
+                    if k == 0 || rr[k] != rr[k - 1] {
+                        let mut lanes = [0f64; LANES64];
+                        _mm256_storeu_pd(lanes.as_mut_ptr(), s[k]);
+                        h[rr[k]] += lanes.iter().sum::<f64>();
+                    }
+                }
+            }
+            c0 = c1;
+        }
+        for r in 0..rows {
+            out[r] = h[r] + self.file.bias;
+        }
+    }
+
+    #[inline(always)]
+    fn decision_block64_impl(&self, w: &Wide, xq: &[f64], rows: usize, out: &mut [f64]) {
+        let d = self.dims();
+        let mp = w.coef.len();
+        let g = self.file.gamma;
+        let mut qn = [0f64; QUERY_BLOCK];
+        for r in 0..rows {
+            qn[r] = xq[r * d..(r + 1) * d].iter().map(|v| v * v).sum();
+        }
+        let mut h = [0f64; QUERY_BLOCK];
+        let mut c0 = 0;
+        while c0 < mp {
+            let c1 = (c0 + SV_CHUNK).min(mp);
+            for r in 0..rows {
+                let x = &xq[r * d..(r + 1) * d];
+                let mut s = [0f64; LANES64];
+                for j in (c0..c1).step_by(LANES64) {
+                    let mut a = [0f64; LANES64];
+                    for f in 0..d {
+                        let col: &[f64; LANES64] =
+                            match w.sv_t[f * mp + j..f * mp + j + LANES64].try_into() {
+                                Ok(c) => c,
+                                Err(_) => continue,
+                            };
+                        for l in 0..LANES64 {
+                            a[l] += x[f] * col[l];
+                        }
+                    }
+                    let (sn, co) = (&w.sv_norm[j..j + LANES64], &w.coef[j..j + LANES64]);
+                    for l in 0..LANES64 {
+                        let dd = qn[r] + sn[l] - 2.0 * a[l];
+                        let dd = if dd > 0.0 { dd } else { 0.0 };
+                        s[l] += co[l] * exp_neg64(-g * dd);
+                    }
+                }
+                h[r] += s.iter().sum::<f64>();
             }
             c0 = c1;
         }
@@ -706,6 +1009,39 @@ unsafe fn exp_neg_avx2(x: std::arch::x86_64::__m256) -> std::arch::x86_64::__m25
         23,
     ));
     _mm256_mul_ps(e, scale)
+}
+
+/// `geom::exp_neg64` on four lanes, with fused multiply-adds (see `SvmModel::decision_block64_avx2`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn exp_neg64_avx2(x: std::arch::x86_64::__m256d) -> std::arch::x86_64::__m256d {
+    use crate::geom::expd;
+    use std::arch::x86_64::*;
+    let x = _mm256_max_pd(_mm256_set1_pd(expd::LOW), x);
+    let x = _mm256_min_pd(_mm256_setzero_pd(), x);
+    let magic = _mm256_set1_pd(expd::MAGIC);
+    let t = _mm256_fmadd_pd(x, _mm256_set1_pd(std::f64::consts::LOG2_E), magic);
+    let n = _mm256_sub_pd(t, magic);
+    let ni = _mm256_sub_epi64(
+        _mm256_castpd_si256(t),
+        _mm256_set1_epi64x(expd::MAGIC.to_bits() as i64),
+    );
+    let r = _mm256_fnmadd_pd(n, _mm256_set1_pd(expd::C1), x);
+    let r = _mm256_fnmadd_pd(n, _mm256_set1_pd(expd::C2), r);
+    let mut p = _mm256_set1_pd(expd::P[0]);
+    for c in &expd::P[1..] {
+        p = _mm256_fmadd_pd(p, r, _mm256_set1_pd(*c));
+    }
+    let e = _mm256_add_pd(
+        _mm256_fmadd_pd(_mm256_mul_pd(p, r), r, r),
+        _mm256_set1_pd(1.0),
+    );
+    let scale = _mm256_castsi256_pd(_mm256_slli_epi64(
+        _mm256_add_epi64(ni, _mm256_set1_epi64x(1023)),
+        52,
+    ));
+    _mm256_mul_pd(e, scale)
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -1188,13 +1524,7 @@ pub fn train(
                 mean_sv: svs as f64 / folds as f64,
                 max_dual_coef: max_coef,
                 seconds: t.elapsed().as_secs_f64(),
-                note: note.or_else(|| {
-                    (max_coef > MAX_DUAL_COEF).then(|| {
-                        format!(
-                            "dual coefficients up to {max_coef:.1} (over {MAX_DUAL_COEF}: nu too small for this data; f32 prediction would lose precision), so chosen only if no cell is within the bound"
-                        )
-                    })
-                }),
+                note,
             });
             oof.push(ok.then_some((dec, scored)));
         }
@@ -1204,12 +1534,12 @@ pub fn train(
     let mut order: Vec<usize> = (0..cells.len())
         .filter(|&c| cells[c].accuracy.is_some())
         .collect();
-    // Cells within the coefficient bound first, each group best accuracy first; a stable sort, so equal
-    // accuracies (the same count of the same samples) keep the grid order.
+    // A stable sort, so equal accuracies (the same count of the same samples) keep the grid order. Cells whose
+    // coefficients exceed MAX_DUAL_COEF are not ranked down (they were until format 2): their models are
+    // predicted in f64.
     order.sort_by(|&a, &b| {
-        let over = |c: usize| cells[c].max_dual_coef > MAX_DUAL_COEF;
         let acc = |c: usize| cells[c].accuracy.unwrap_or(0.0);
-        over(a).cmp(&over(b)).then(acc(b).total_cmp(&acc(a)))
+        acc(b).total_cmp(&acc(a))
     });
     let labels_pm: Vec<f64> = used
         .iter()
@@ -1218,11 +1548,9 @@ pub fn train(
     let t_fin = Instant::now();
     let sc = Scaler::fit(x, k, &used)?;
     let x_used = standardised(x, k, &used, &sc);
-    // The final model of the best cell; if it exceeds MAX_DUAL_COEF on all the data, the next cell's; if every
-    // one does, the first (training does not fail for it; the cell's note says so).
+    // The final model of the best cell.
     let mut chosen: Option<(usize, SvmModel, (f64, f64))> = None;
-    let mut first: Option<(usize, SvmModel, (f64, f64))> = None;
-    for &c in &order {
+    if let Some(&c) = order.first() {
         let platt = match &oof[c] {
             Some((dec, scored)) => {
                 let (d, l): (Vec<f64>, Vec<f64>) = dec
@@ -1240,20 +1568,9 @@ pub fn train(
         check_nu_svc(&labels_pm, &param)?;
         let lm = crate::nusvc::svm_train_dense(&x_used, k, &labels_pm, &param);
         let model = SvmModel::from_libsvm(&lm, sc.clone(), names.clone(), platt)?;
-        let big = max_abs_coef(&model);
-        if big > MAX_DUAL_COEF {
-            cells[c].note.get_or_insert_with(|| {
-                format!("final model: dual coefficients up to {big:.1} (over {MAX_DUAL_COEF})")
-            });
-            if first.is_none() {
-                first = Some((c, model, platt));
-            }
-            continue;
-        }
         chosen = Some((c, model, platt));
-        break;
     }
-    let Some((b, model, platt)) = chosen.or(first) else {
+    let Some((b, model, platt)) = chosen else {
         let why: Vec<String> = cells.iter().filter_map(|c| c.note.clone()).collect();
         return Err(invalid(format!(
             "no (nu, gamma) cell could be trained: {}",
@@ -1525,14 +1842,14 @@ mod tests {
             let (mut h64, mut hdir) = (ours.bias(), ours.bias());
             for i in 0..m {
                 let s = &ours.support_vectors()[i * k..(i + 1) * k];
-                let d2: f64 = row
-                    .iter()
-                    .zip(s)
-                    .map(|(a, b)| (a - *b as f64).powi(2))
-                    .sum();
+                let d2: f64 = row.iter().zip(s).map(|(a, b)| (a - b).powi(2)).sum();
                 h64 += ours.dual_coef()[i] * (-ours.gamma() * d2).exp();
                 let xf: Vec<f32> = row.iter().map(|v| *v as f32).collect();
-                let d2f: f32 = xf.iter().zip(s).map(|(a, b)| (a - b) * (a - b)).sum();
+                let d2f: f32 = xf
+                    .iter()
+                    .zip(s)
+                    .map(|(a, b)| (a - *b as f32) * (a - *b as f32))
+                    .sum();
                 hdir += (ours.dual_coef()[i] as f32 * exp_neg(-(ours.gamma() as f32) * d2f)) as f64;
             }
             w64 = w64.max((h64 - want).abs() / (1.0 + want.abs()));
@@ -1541,7 +1858,9 @@ mod tests {
             worst = worst.max(err);
         }
         eprintln!(
-            "rounding-only (f64) {w64:.2e}, f32 direct differences {wdir:.2e}, ours {worst:.2e}"
+            "coefficients up to {:.2}, predicted in {}: rounding-only (f64) {w64:.2e}, f32 direct differences {wdir:.2e}, ours {worst:.2e}",
+            max_abs_coef(&ours),
+            ours.precision().name()
         );
         // Raw-feature path gives the same values as standardise-then-decision (up to f32 rounding of z).
         let hr = ours.decision_raw(queries, h.len()).unwrap();
@@ -1584,20 +1903,26 @@ mod tests {
         );
         // Queries: every 3rd sample of the same takes (training and unseen frames alike).
         let qi: Vec<usize> = (0..n).step_by(3).take(4000).collect();
-        let (nsv, worst) = check_against_libsvm(&xt, k, &yt, &rows(&x, k, &qi), 0.1);
-        assert!(
-            worst <= DECISION_TOLERANCE,
-            "worst relative difference {worst:e}"
-        );
-        eprintln!("real CMU features ({k}): {nsv} SVs, {} queries, worst |diff| / (1 + |h|) = {worst:.2e}", qi.len());
+        // nu 0.1 gives coefficients of about 5 on this sample; the smaller nus push them toward and past
+        // MAX_DUAL_COEF, where f32 is at its worst and then f64 takes over.
+        for nu in [0.1, 0.08, 0.07, 0.02] {
+            let (nsv, worst) = check_against_libsvm(&xt, k, &yt, &rows(&x, k, &qi), nu);
+            assert!(
+                worst <= DECISION_TOLERANCE,
+                "nu {nu}: worst relative difference {worst:e}"
+            );
+            eprintln!("real CMU features ({k}), nu {nu}: {nsv} SVs, {} queries, worst |diff| / (1 + |h|) = {worst:.2e}", qi.len());
+        }
     }
 
-    /// The explicit AVX2 kernel must give the generic loop's bits exactly (detection output is compared byte
-    /// for byte across versions): random models of 1..600 support vectors (so partial chunks and padding), 1..64
-    /// query rows (partial groups of four), 1..24 features, wide and narrow gamma.
+    /// The explicit f32 AVX2 kernel must give the generic loop's bits exactly (detection output is compared
+    /// byte for byte across versions): random models of 1..600 support vectors (so partial chunks and padding),
+    /// 1..64 query rows (partial groups of four), 1..24 features, wide and narrow gamma. Every fourth model has
+    /// coefficients past MAX_DUAL_COEF, so it takes the f64 kernels, whose AVX2 one fuses multiply-adds: there
+    /// the two may differ by f64 rounding of the terms only.
     #[cfg(target_arch = "x86_64")]
     #[test]
-    fn avx2_kernel_is_bit_identical() {
+    fn avx2_kernels_match_the_generic_loops() {
         if !(std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")) {
             eprintln!("no AVX2 + FMA on this CPU: the AVX2 kernel is not used here");
             return;
@@ -1618,25 +1943,43 @@ mod tests {
                 gamma: [0.01, 0.1, 1.0, 30.0][case % 4],
                 n_sv,
                 dims: d,
-                support_vectors: (0..n_sv * d).map(|_| rng.normal() as f32).collect(),
-                dual_coef: (0..n_sv).map(|_| rng.normal()).collect(),
+                support_vectors: (0..n_sv * d).map(|_| rng.normal()).collect(),
+                dual_coef: (0..n_sv)
+                    .map(|_| rng.normal() * if case % 4 == 1 { 100.0 } else { 1.0 })
+                    .collect(),
                 bias: rng.normal(),
                 platt_a: -1.0,
                 platt_b: 0.0,
             };
             let m = SvmModel::from_file(file).unwrap();
+            assert_eq!(m.wide.is_some(), case % 4 == 1, "case {case}");
             for rows in [1, 2, 3, 4, 5, 7, 33, 64] {
-                let xq: Vec<f32> = (0..rows * d).map(|_| (1.5 * rng.normal()) as f32).collect();
+                let x64: Vec<f64> = (0..rows * d).map(|_| 1.5 * rng.normal()).collect();
+                let xq: Vec<f32> = x64.iter().map(|v| *v as f32).collect();
                 let (mut a, mut b) = (vec![0.0; rows], vec![0.0; rows]);
-                m.decision_block_impl(&xq, rows, &mut a);
-                // SAFETY: AVX2 and FMA checked above.
-                unsafe { m.decision_block_avx2(&xq, rows, &mut b) };
+                if let Some(w) = &m.wide {
+                    m.decision_block64_impl(w, &x64, rows, &mut a);
+                    // SAFETY: AVX2 and FMA checked above.
+                    unsafe { m.decision_block64_avx2(w, &x64, rows, &mut b) };
+                } else {
+                    m.decision_block_impl(&xq, rows, &mut a);
+                    // SAFETY: AVX2 and FMA checked above.
+                    unsafe { m.decision_block_avx2(&xq, rows, &mut b) };
+                }
+                let scale: f64 = m.dual_coef().iter().map(|c| c.abs()).sum();
                 for (x, y) in a.iter().zip(&b) {
-                    assert_eq!(
-                        x.to_bits(),
-                        y.to_bits(),
-                        "case {case}, {rows} rows: {x} vs {y}"
-                    );
+                    if m.wide.is_some() {
+                        assert!(
+                            (x - y).abs() <= 1e-13 * (1.0 + scale),
+                            "case {case}, {rows} rows: {x} vs {y}"
+                        );
+                    } else {
+                        assert_eq!(
+                            x.to_bits(),
+                            y.to_bits(),
+                            "case {case}, {rows} rows: {x} vs {y}"
+                        );
+                    }
                 }
             }
         }
@@ -1658,10 +2001,25 @@ mod tests {
     }
 
     #[test]
-    fn cells_whose_coefficients_blow_up_are_not_chosen() {
+    fn exp_neg64_is_accurate() {
+        let mut worst = 0.0f64;
+        let mut x = -700.0f64;
+        while x <= 0.0 {
+            let want = x.exp();
+            worst = worst.max((exp_neg64(x) - want).abs() / want);
+            x += 0.00731;
+        }
+        assert!(worst < 1e-14, "relative error {worst:e}");
+        assert_eq!(exp_neg64(0.0), 1.0);
+        assert!(exp_neg64(-1e6) > 0.0 && exp_neg64(-1e6) < 1e-300);
+    }
+
+    #[test]
+    fn models_whose_coefficients_blow_up_are_predicted_in_f64() {
         // A quarter of the labels flipped at random: a nu far below that error rate drives libsvm's r toward 0
-        // and the coefficients (up to 1 / r) past MAX_DUAL_COEF; that cell must be left out with a note, and
-        // the chosen model must stay within the bound.
+        // and the coefficients (up to 1 / r) past MAX_DUAL_COEF. Cross-validation may still choose that cell
+        // (nothing ranks it down); the model is then predicted in f64 and must match libsvm within the stated
+        // tolerance, including after a round trip through JSON (its support vectors are stored unrounded).
         let (x, mut y, g) = synthetic(6, 400, 10, 3);
         let mut r = Rng::new(17);
         for v in y.iter_mut() {
@@ -1670,24 +2028,43 @@ mod tests {
             }
         }
         let opts = SvmTrainOptions {
-            nu_grid: vec![0.01, 0.6],
+            nu_grid: vec![0.01],
             gamma_scale_grid: vec![4.0],
             subsample: Subsample::Cap(900),
             ..Default::default()
         };
         let (m, rep) = train(&x, y.len(), 10, &y, &g, &opts).unwrap();
-        let small = &rep.cells[0];
-        assert!(small.max_dual_coef > MAX_DUAL_COEF, "{small:?}");
         assert!(
-            small
-                .note
-                .as_deref()
-                .unwrap_or("")
-                .contains("dual coefficients up to"),
-            "{small:?}"
+            rep.cells[0].max_dual_coef > MAX_DUAL_COEF,
+            "{:?}",
+            rep.cells[0]
         );
-        assert_eq!(rep.best_nu, 0.6);
-        assert!(max_abs_coef(&m) <= MAX_DUAL_COEF, "{}", max_abs_coef(&m));
+        assert!(max_abs_coef(&m) > MAX_DUAL_COEF, "{}", max_abs_coef(&m));
+        assert_eq!(m.precision(), Precision::F64);
+        let reloaded: SvmModel = serde_json::from_str(&serde_json::to_string(&m).unwrap()).unwrap();
+        assert_eq!(reloaded.precision(), Precision::F64);
+        assert_same_model(&m, &reloaded);
+        // The same model through libsvm: refit on the same standardised rows with the same parameters.
+        let xs = m.scaler().transform(&x).unwrap();
+        let lm = libsvm_fit_standardised(&xs, 10, &y, m.nu(), m.gamma()).unwrap();
+        let direct =
+            SvmModel::from_libsvm(&lm, m.scaler().clone(), m.features().to_vec(), (-1.0, 0.0))
+                .unwrap();
+        assert_eq!(direct.precision(), Precision::F64);
+        let big = max_abs_coef(&direct);
+        let h = direct.decision(&xs).unwrap();
+        let mut worst = 0.0f64;
+        for (row, hv) in xs.chunks_exact(10).zip(&h) {
+            let want = libsvm_decision(&lm, row);
+            worst = worst.max((hv - want).abs() / (1.0 + want.abs()));
+        }
+        assert!(
+            worst <= DECISION_TOLERANCE,
+            "coefficients up to {big:.0}: worst relative difference {worst:e}"
+        );
+        eprintln!(
+            "coefficients up to {big:.0}, f64 predictor: worst |diff| / (1 + |h|) = {worst:.2e}"
+        );
     }
 
     #[test]
@@ -1723,7 +2100,7 @@ mod tests {
             .filter(|(h, p)| (**h > 0.0) == (**p > 0.5))
             .count();
         assert!(agree as f64 > 0.95 * h.len() as f64);
-        // JSON round trip, and size: ~6 significant digits a support-vector value.
+        // JSON round trip, and size: ~7 significant digits a support-vector value.
         let j = serde_json::to_string(&m).unwrap();
         let back: SvmModel = serde_json::from_str(&j).unwrap();
         assert_same_model(&back, &m);
@@ -1798,7 +2175,8 @@ mod tests {
         let all: Vec<usize> = (0..y.len()).collect();
         let sc = Scaler::fit(&x, 10, &all).unwrap();
         let lm = libsvm_fit_standardised(&sc.transform(&x).unwrap(), 10, &y, 0.3, 0.1).unwrap();
-        let m = SvmModel::from_libsvm(&lm, sc, default_names(10), (-2.0, 0.1)).unwrap();
+        let m = SvmModel::from_libsvm(&lm, sc.clone(), default_names(10), (-2.0, 0.1)).unwrap();
+        let sc_rows = |x: &[f64]| sc.transform(x).unwrap();
         let mut v = serde_json::to_value(&m).unwrap();
         v["n_sv"] = serde_json::json!(m.n_support() + 1);
         let e = serde_json::from_value::<SvmModel>(v)
@@ -1811,6 +2189,22 @@ mod tests {
         let mut v = serde_json::to_value(&m).unwrap();
         v["features"] = serde_json::json!(["a"]);
         assert!(serde_json::from_value::<SvmModel>(v).is_err());
+        // Layout versions: 1 (6-digit f32 support vectors) still loads and predicts the same; a newer one is
+        // refused, naming the versions.
+        let mut v = serde_json::to_value(&m).unwrap();
+        v["format_version"] = serde_json::json!(1);
+        let old: SvmModel = serde_json::from_value(v).unwrap();
+        let q = sc_rows(&x);
+        assert_eq!(old.decision(&q).unwrap(), m.decision(&q).unwrap());
+        let mut v = serde_json::to_value(&m).unwrap();
+        v["format_version"] = serde_json::json!(SVM_FORMAT_VERSION + 1);
+        let e = serde_json::from_value::<SvmModel>(v)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("layout version 3") && e.contains("versions 1 to 2"),
+            "{e}"
+        );
         // Wrong query shapes are errors, not panics.
         assert!(m.decision(&[0.0; 7]).is_err());
         assert!(m.predict_proba(&[0.0; 20], 3).is_err());
