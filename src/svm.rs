@@ -62,11 +62,11 @@ const LANES64: usize = 4;
 /// Stated agreement of [`SvmModel::decision`] with libsvm-rs's `predict_values` on the same trained model:
 /// `|h_ours - h_libsvm| <= DECISION_TOLERANCE * (1 + |h_libsvm|)`. Sources of difference, for f32-predicted
 /// models: f32 storage and arithmetic, support vectors rounded to 7 significant digits, and the f32 `exp` (2 ulp);
-/// for f64-predicted models, f64 rounding only. The f32 errors grow with the dual coefficients: at
-/// [`MAX_DUAL_COEF`] they reach about 1.5e-4 (measured 1.1e-4 at coefficients up to 15.4, docs/svm.md), which
-/// is why this is 2e-4 (it was 1e-4 while f32 models were held to coefficients of 10); a probability moves by at
-/// most 0.6 times as much.
-pub const DECISION_TOLERANCE: f64 = 2e-4;
+/// for f64-predicted models, f64 rounding only. The f32 errors grow with the dual coefficients: the shipped
+/// model, with coefficients up to 15.4, reaches 1.4e-4 against f64 (docs/svm.md, "Precision"), about 1.8e-4 at
+/// [`MAX_DUAL_COEF`] if the error keeps growing in proportion; 3e-4 keeps a margin over that (it was 1e-4 while
+/// f32 models were held to coefficients of 10). A probability moves by at most 0.6 times as much.
+pub const DECISION_TOLERANCE: f64 = 3e-4;
 
 /// The largest dual coefficient a model predicted in f32 may have; models beyond it are predicted in f64, at
 /// about half the speed (docs/svm.md, "Precision"). libsvm's nu-SVC returns coefficients up to 1 / r, the C of
