@@ -673,14 +673,15 @@ impl SvmModel {
         let mp = self.coef32.len();
         // Every access below is within these bounds; any other shape (never built by `from_file`) takes the
         // generic loop.
-        if rows == 0
-            || rows > QUERY_BLOCK
-            || xq.len() < rows * d
-            || out.len() < rows
-            || !mp.is_multiple_of(LANES)
-            || self.sv_t.len() < d * mp
-            || self.sv_norm.len() < mp
-        {
+        if !block_fits(
+            d,
+            rows,
+            xq.len(),
+            out.len(),
+            mp,
+            self.sv_t.len(),
+            self.sv_norm.len(),
+        ) {
             return self.decision_block_impl(xq, rows, out);
         }
         let mut qn = [0f32; QUERY_BLOCK];
@@ -861,14 +862,15 @@ impl SvmModel {
         use std::arch::x86_64::*;
         let d = self.dims();
         let mp = w.coef.len();
-        if rows == 0
-            || rows > QUERY_BLOCK
-            || xq.len() < rows * d
-            || out.len() < rows
-            || !mp.is_multiple_of(LANES)
-            || w.sv_t.len() < d * mp
-            || w.sv_norm.len() < mp
-        {
+        if !block_fits(
+            d,
+            rows,
+            xq.len(),
+            out.len(),
+            mp,
+            w.sv_t.len(),
+            w.sv_norm.len(),
+        ) {
             return self.decision_block64_impl(w, xq, rows, out);
         }
         let mut qn = [0f64; QUERY_BLOCK];
@@ -971,6 +973,29 @@ impl SvmModel {
             out[r] = h[r] + self.file.bias;
         }
     }
+}
+
+/// Whether a kernel call's buffers have the shapes the AVX2 kernels' unchecked accesses assume: `rows` query rows
+/// of `d` values in `xq_len`, `out_len` outputs, `mp` padded support vectors (a multiple of `LANES`) in a
+/// feature-major array of `sv_t_len` and `sv_norm_len` norms. `from_file` builds only such layouts; any other
+/// shape takes the portable loop.
+#[cfg(target_arch = "x86_64")]
+fn block_fits(
+    d: usize,
+    rows: usize,
+    xq_len: usize,
+    out_len: usize,
+    mp: usize,
+    sv_t_len: usize,
+    sv_norm_len: usize,
+) -> bool {
+    rows > 0
+        && rows <= QUERY_BLOCK
+        && xq_len >= rows * d
+        && out_len >= rows
+        && mp.is_multiple_of(LANES)
+        && sv_t_len >= d * mp
+        && sv_norm_len >= mp
 }
 
 /// `geom::exp_neg` on eight lanes: the same operations in the same order (see `SvmModel::decision_block_avx2`).
