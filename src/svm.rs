@@ -245,6 +245,32 @@ pub struct SvmModel {
     wide: Option<Wide>,
 }
 
+/// The predictor's layout of `f`'s support vectors in `T` (each value converted by `cast`): feature-major
+/// (`dims x mp`), the count padded to `mp` with zero vectors of coefficient 0 (they add exactly 0, so the kernel
+/// loops have no remainders), their squared norms (of the converted values) and the padded coefficients.
+fn feature_major<T>(
+    f: &SvmModelFile,
+    mp: usize,
+    cast: impl Fn(f64) -> T,
+) -> (Vec<T>, Vec<T>, Vec<T>)
+where
+    T: Copy + Default + std::ops::Mul<Output = T> + std::iter::Sum,
+{
+    let d = f.dims;
+    let mut sv_t = vec![T::default(); mp * d];
+    let mut sv_norm = vec![T::default(); mp];
+    for i in 0..f.n_sv {
+        let row = &f.support_vectors[i * d..(i + 1) * d];
+        for (c, v) in row.iter().enumerate() {
+            sv_t[c * mp + i] = cast(*v);
+        }
+        sv_norm[i] = row.iter().map(|v| cast(*v) * cast(*v)).sum();
+    }
+    let mut coef: Vec<T> = f.dual_coef.iter().map(|c| cast(*c)).collect();
+    coef.resize(mp, T::default());
+    (sv_t, sv_norm, coef)
+}
+
 /// [`SvmModel`]'s f64 predictor layout: feature-major support vectors, their squared norms and the coefficients,
 /// padded like the f32 layout.
 #[derive(Clone, Debug, PartialEq)]
@@ -342,21 +368,9 @@ impl SvmModel {
 
     /// The predictor's internal layout for `f` (already validated) in precision `p`.
     fn laid_out(f: SvmModelFile, p: Precision) -> SvmModel {
-        let d = f.dims;
-        let m = f.n_sv;
-        let mp = m.div_ceil(LANES) * LANES;
+        let mp = f.n_sv.div_ceil(LANES) * LANES;
         if p == Precision::F64 {
-            let mut sv_t = vec![0f64; mp * d];
-            let mut sv_norm = vec![0f64; mp];
-            for i in 0..m {
-                let row = &f.support_vectors[i * d..(i + 1) * d];
-                for (c, v) in row.iter().enumerate() {
-                    sv_t[c * mp + i] = *v;
-                }
-                sv_norm[i] = row.iter().map(|v| v * v).sum();
-            }
-            let mut coef = f.dual_coef.clone();
-            coef.resize(mp, 0.0);
+            let (sv_t, sv_norm, coef) = feature_major(&f, mp, |v| v);
             return SvmModel {
                 file: f,
                 sv_t: Vec::new(),
@@ -369,17 +383,7 @@ impl SvmModel {
                 }),
             };
         }
-        let mut sv_t = vec![0f32; mp * d];
-        let mut sv_norm = vec![0f32; mp];
-        for i in 0..m {
-            let row = &f.support_vectors[i * d..(i + 1) * d];
-            for (c, v) in row.iter().enumerate() {
-                sv_t[c * mp + i] = *v as f32;
-            }
-            sv_norm[i] = row.iter().map(|v| (*v as f32) * (*v as f32)).sum();
-        }
-        let mut coef32: Vec<f32> = f.dual_coef.iter().map(|c| *c as f32).collect();
-        coef32.resize(mp, 0.0);
+        let (sv_t, sv_norm, coef32) = feature_major(&f, mp, |v| v as f32);
         SvmModel {
             file: f,
             sv_t,
@@ -1574,34 +1578,30 @@ pub fn train(
     let sc = Scaler::fit(x, k, &used)?;
     let x_used = standardised(x, k, &used, &sc);
     // The final model of the best cell.
-    let mut chosen: Option<(usize, SvmModel, (f64, f64))> = None;
-    if let Some(&c) = order.first() {
-        let platt = match &oof[c] {
-            Some((dec, scored)) => {
-                let (d, l): (Vec<f64>, Vec<f64>) = dec
-                    .iter()
-                    .zip(&labels_pm)
-                    .zip(scored)
-                    .filter(|(_, s)| **s)
-                    .map(|((d, l), _)| (*d, *l))
-                    .unzip();
-                sigmoid_train(&d, &l)
-            }
-            None => (-1.0, 0.0),
-        };
-        let param = nu_param(feasible_nu(cells[c].nu, y, &used), cells[c].gamma, opts);
-        check_nu_svc(&labels_pm, &param)?;
-        let lm = crate::nusvc::svm_train_dense(&x_used, k, &labels_pm, &param);
-        let model = SvmModel::from_libsvm(&lm, sc.clone(), names.clone(), platt)?;
-        chosen = Some((c, model, platt));
-    }
-    let Some((b, model, platt)) = chosen else {
+    let Some(&b) = order.first() else {
         let why: Vec<String> = cells.iter().filter_map(|c| c.note.clone()).collect();
         return Err(invalid(format!(
             "no (nu, gamma) cell could be trained: {}",
             why.first().cloned().unwrap_or_default()
         )));
     };
+    let platt = match &oof[b] {
+        Some((dec, scored)) => {
+            let (d, l): (Vec<f64>, Vec<f64>) = dec
+                .iter()
+                .zip(&labels_pm)
+                .zip(scored)
+                .filter(|(_, s)| **s)
+                .map(|((d, l), _)| (*d, *l))
+                .unzip();
+            sigmoid_train(&d, &l)
+        }
+        None => (-1.0, 0.0),
+    };
+    let param = nu_param(feasible_nu(cells[b].nu, y, &used), cells[b].gamma, opts);
+    check_nu_svc(&labels_pm, &param)?;
+    let lm = crate::nusvc::svm_train_dense(&x_used, k, &labels_pm, &param);
+    let model = SvmModel::from_libsvm(&lm, sc, names, platt)?;
     let (best_nu, best_gamma) = (cells[b].nu, cells[b].gamma);
     let final_train_seconds = t_fin.elapsed().as_secs_f64();
     let report = CvReport {
@@ -2200,8 +2200,8 @@ mod tests {
         let all: Vec<usize> = (0..y.len()).collect();
         let sc = Scaler::fit(&x, 10, &all).unwrap();
         let lm = libsvm_fit_standardised(&sc.transform(&x).unwrap(), 10, &y, 0.3, 0.1).unwrap();
-        let m = SvmModel::from_libsvm(&lm, sc.clone(), default_names(10), (-2.0, 0.1)).unwrap();
-        let sc_rows = |x: &[f64]| sc.transform(x).unwrap();
+        let q = sc.transform(&x).unwrap();
+        let m = SvmModel::from_libsvm(&lm, sc, default_names(10), (-2.0, 0.1)).unwrap();
         let mut v = serde_json::to_value(&m).unwrap();
         v["n_sv"] = serde_json::json!(m.n_support() + 1);
         let e = serde_json::from_value::<SvmModel>(v)
@@ -2219,7 +2219,6 @@ mod tests {
         let mut v = serde_json::to_value(&m).unwrap();
         v["format_version"] = serde_json::json!(1);
         let old: SvmModel = serde_json::from_value(v).unwrap();
-        let q = sc_rows(&x);
         assert_eq!(old.decision(&q).unwrap(), m.decision(&q).unwrap());
         let mut v = serde_json::to_value(&m).unwrap();
         v["format_version"] = serde_json::json!(SVM_FORMAT_VERSION + 1);
