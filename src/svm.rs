@@ -54,8 +54,6 @@ const LANES: usize = 8;
 /// support vectors fill nine of the sixteen registers).
 #[cfg(target_arch = "x86_64")]
 const GROUP: usize = 8;
-/// Groups of `LANES` support vectors whose terms the f32 predictor sums in f32 before adding them up in f64.
-const FLUSH: usize = 4;
 /// f64 lanes in an AVX2 register (the f64 predictor steps through the same padded layout four at a time).
 const LANES64: usize = 4;
 
@@ -63,9 +61,10 @@ const LANES64: usize = 4;
 /// `|h_ours - h_libsvm| <= DECISION_TOLERANCE * (1 + |h_libsvm|)`. Sources of difference, for f32-predicted
 /// models: f32 storage and arithmetic, support vectors rounded to 7 significant digits, and the f32 `exp` (2 ulp);
 /// for f64-predicted models, f64 rounding only. The f32 errors grow with the dual coefficients: the shipped
-/// model, with coefficients up to 15.4, reaches 1.4e-4 against f64 (docs/svm.md, "Precision"), about 1.8e-4 at
-/// [`MAX_DUAL_COEF`] if the error keeps growing in proportion; 3e-4 keeps a margin over that (it was 1e-4 while
-/// f32 models were held to coefficients of 10). A probability moves by at most 0.6 times as much.
+/// model, with coefficients up to 65.3, reaches 2.4e-4 against f64 on the worst of 79 takes (docs/svm.md,
+/// "Precision"; a model with coefficients up to 15.4 reached 1.4e-4 with the kernel of model format 2, before
+/// the coefficients were scaled). It was 1e-4 while f32 models were held to coefficients of 10. A probability
+/// moves by at most 0.6 times as much.
 pub const DECISION_TOLERANCE: f64 = 3e-4;
 
 /// The largest dual coefficient a model predicted in f32 may have; models beyond it are predicted in f64, at
@@ -75,12 +74,18 @@ pub const DECISION_TOLERANCE: f64 = 3e-4;
 /// is then a difference of huge terms, and f32 rounding (about 1e-7 of each term) moved it by up to 0.04
 /// against an f64 re-implementation (`benches/compare_sklearn.sh`'s faithfulness check). Until format 2 the
 /// bound was 10 and cells past it were ranked after every cell within it, which overrode cross-validation's
-/// choice of nu 0.15 (coefficients up to 15.4) for the shipped model; now the choice stands, the f32 kernel
-/// sums its terms in f64 (10x less error near the bound) and the precision follows the model.
-pub const MAX_DUAL_COEF: f64 = 20.0;
+/// choice of nu 0.15 (coefficients up to 15.4) for the shipped model. Format 2 set it to 20 and predicted the
+/// models past it in f64. 70 since the f32 kernel scales the coefficients (`SvmModel::coef_scale`) and sums
+/// every term in f64: the shipped model, at 65.3, then stays within [`DECISION_TOLERANCE`] in f32 (2.4e-4 at
+/// worst over 79 takes), and f64 would cost it 1.9x the prediction time.
+pub const MAX_DUAL_COEF: f64 = 70.0;
 
 fn max_abs_coef(m: &SvmModel) -> f64 {
-    m.dual_coef().iter().fold(0.0f64, |a, c| a.max(c.abs()))
+    max_abs(m.dual_coef())
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |a, c| a.max(c.abs()))
 }
 
 const DECISION_DOC: &str = "h(x) = sum_i dual_coef[i] * exp(-gamma * |z - sv_i|^2) + bias with z = (x - mean) / std; h > 0 means planted; p(planted) = 1 / (1 + exp(platt_a * h + platt_b))";
@@ -240,17 +245,27 @@ pub struct SvmModel {
     sv_t: Vec<f32>,
     /// Squared norms of the (rounded, f32) support vectors.
     sv_norm: Vec<f32>,
+    /// The coefficients divided by `coef_scale`, in f32.
     coef32: Vec<f32>,
+    /// The largest absolute dual coefficient (1 for an all-zero model): the f32 kernels sum `coef / coef_scale`
+    /// times the kernel values and multiply the f64 sum by it. libsvm's nu-SVC puts most support vectors at the
+    /// bound (1,284 of 1,521 in a model measured for docs/svm.md), and for those `coef / coef_scale` is +-1, exact
+    /// in f32, so neither the coefficient's f32 rounding (about 6e-8 of it, the same sign on every query) nor
+    /// the product's rounding adds error. On a model with coefficients up to 65 this alone took the largest
+    /// difference from f64 from 5.6e-4 to 4.7e-4 (with 4 groups of terms summed in f32), at no cost.
+    coef_scale: f64,
     /// The same layout in f64, for models whose coefficients exceed [`MAX_DUAL_COEF`].
     wide: Option<Wide>,
 }
 
 /// The predictor's layout of `f`'s support vectors in `T` (each value converted by `cast`): feature-major
 /// (`dims x mp`), the count padded to `mp` with zero vectors of coefficient 0 (they add exactly 0, so the kernel
-/// loops have no remainders), their squared norms (of the converted values) and the padded coefficients.
+/// loops have no remainders), their squared norms (of the converted values) and the padded coefficients divided
+/// by `coef_scale`.
 fn feature_major<T>(
     f: &SvmModelFile,
     mp: usize,
+    coef_scale: f64,
     cast: impl Fn(f64) -> T,
 ) -> (Vec<T>, Vec<T>, Vec<T>)
 where
@@ -266,7 +281,7 @@ where
         }
         sv_norm[i] = row.iter().map(|v| cast(*v) * cast(*v)).sum();
     }
-    let mut coef: Vec<T> = f.dual_coef.iter().map(|c| cast(*c)).collect();
+    let mut coef: Vec<T> = f.dual_coef.iter().map(|c| cast(c / coef_scale)).collect();
     coef.resize(mp, T::default());
     (sv_t, sv_norm, coef)
 }
@@ -290,7 +305,7 @@ pub enum Precision {
 impl Precision {
     /// f64 when some dual coefficient exceeds [`MAX_DUAL_COEF`].
     fn for_coefficients(coef: &[f64]) -> Precision {
-        if coef.iter().any(|c| c.abs() > MAX_DUAL_COEF) {
+        if max_abs(coef) > MAX_DUAL_COEF {
             Precision::F64
         } else {
             Precision::F32
@@ -370,12 +385,13 @@ impl SvmModel {
     fn laid_out(f: SvmModelFile, p: Precision) -> SvmModel {
         let mp = f.n_sv.div_ceil(LANES) * LANES;
         if p == Precision::F64 {
-            let (sv_t, sv_norm, coef) = feature_major(&f, mp, |v| v);
+            let (sv_t, sv_norm, coef) = feature_major(&f, mp, 1.0, |v| v);
             return SvmModel {
                 file: f,
                 sv_t: Vec::new(),
                 sv_norm: Vec::new(),
                 coef32: Vec::new(),
+                coef_scale: 1.0,
                 wide: Some(Wide {
                     sv_t,
                     sv_norm,
@@ -383,12 +399,15 @@ impl SvmModel {
                 }),
             };
         }
-        let (sv_t, sv_norm, coef32) = feature_major(&f, mp, |v| v as f32);
+        let big = max_abs(&f.dual_coef);
+        let coef_scale = if big > 0.0 { big } else { 1.0 };
+        let (sv_t, sv_norm, coef32) = feature_major(&f, mp, coef_scale, |v| v as f32);
         SvmModel {
             file: f,
             sv_t,
             sv_norm,
             coef32,
+            coef_scale,
             wide: None,
         }
     }
@@ -716,12 +735,13 @@ impl SvmModel {
                     }
                 }
                 let q: [__m256; GROUP] = std::array::from_fn(|k| _mm256_set1_ps(qn[rr[k]]));
-                // The terms are summed in f32 over FLUSH groups of support vectors, then in f64 (each 8-lane
-                // f32 sum as two 4-lane halves): a whole chunk summed in f32 lost 1e-3 in h on a model near
-                // MAX_DUAL_COEF (docs/svm.md), ten times the f32 kernel's other errors together; summing every
-                // term in f64 cost 15 % of the kernel's time, this 4 %.
+                // Each term, an f32 product, is summed in f64 (each 8-lane register as two 4-lane halves): a
+                // whole chunk summed in f32 lost 1e-3 in h on a model with coefficients up to 20 (docs/svm.md),
+                // ten times the f32 kernel's other errors together. On the shipped model (coefficients up to
+                // 65, scaled: `coef_scale`), summing 4 / 2 / 1 groups of terms in f32 before f64 measured 4.7e-4
+                // / 2.6e-4 / 2.1e-4 against f64, the last at 1.04 times the time of the second
+                // (`examples/precision.rs`).
                 let mut s64 = [_mm256_setzero_pd(); 2 * GROUP];
-                let mut s = [zero; GROUP];
                 let xbp = xb.as_ptr();
                 for j in (c0..c1).step_by(LANES) {
                     let mut a = [zero; GROUP];
@@ -736,26 +756,21 @@ impl SvmModel {
                     // SAFETY: j + LANES <= mp <= sv_norm.len() == coef32.len().
                     let sn = _mm256_loadu_ps(sn_all.add(j));
                     let co = _mm256_loadu_ps(co_all.add(j));
-                    for k in 0..GROUP {
+                    // All GROUP kernel values in one call: eight independent `exp` chains interleaved.
+                    let arg: [__m256; GROUP] = std::array::from_fn(|k| {
                         let dd = _mm256_sub_ps(_mm256_add_ps(q[k], sn), _mm256_mul_ps(two, a[k]));
                         let dd = _mm256_max_ps(dd, zero); // dd > 0 ? dd : 0
-                        s[k] = _mm256_add_ps(
-                            s[k],
-                            _mm256_mul_ps(co, exp_neg_avx2(_mm256_mul_ps(neg_g, dd))),
+                        _mm256_mul_ps(neg_g, dd)
+                    });
+                    let kv = exp_neg_avx2(arg);
+                    for k in 0..GROUP {
+                        let t = _mm256_mul_ps(co, kv[k]);
+                        s64[2 * k] =
+                            _mm256_add_pd(s64[2 * k], _mm256_cvtps_pd(_mm256_castps256_ps128(t)));
+                        s64[2 * k + 1] = _mm256_add_pd(
+                            s64[2 * k + 1],
+                            _mm256_cvtps_pd(_mm256_extractf128_ps(t, 1)),
                         );
-                    }
-                    if ((j - c0) / LANES) % FLUSH == FLUSH - 1 || j + LANES >= c1 {
-                        for k in 0..GROUP {
-                            s64[2 * k] = _mm256_add_pd(
-                                s64[2 * k],
-                                _mm256_cvtps_pd(_mm256_castps256_ps128(s[k])),
-                            );
-                            s64[2 * k + 1] = _mm256_add_pd(
-                                s64[2 * k + 1],
-                                _mm256_cvtps_pd(_mm256_extractf128_ps(s[k], 1)),
-                            );
-                            s[k] = zero;
-                        }
                     }
                 }
                 for k in 0..GROUP {
@@ -770,7 +785,7 @@ impl SvmModel {
             c0 = c1;
         }
         for r in 0..rows {
-            out[r] = h[r] + self.file.bias;
+            out[r] = h[r] * self.coef_scale + self.file.bias;
         }
     }
 
@@ -793,8 +808,6 @@ impl SvmModel {
                 let (x1, x2) = (&xq[r * d..(r + 1) * d], &xq[r2 * d..(r2 + 1) * d]);
                 let (q1, q2) = (qn[r], qn[r2]);
                 let (mut t1, mut t2) = ([0f64; LANES], [0f64; LANES]);
-                let mut s1 = [0f32; LANES];
-                let mut s2 = [0f32; LANES];
                 for j in (c0..c1).step_by(LANES) {
                     let mut a1 = [0f32; LANES];
                     let mut a2 = [0f32; LANES];
@@ -816,17 +829,9 @@ impl SvmModel {
                         let d2 = q2 + sn[l] - 2.0 * a2[l];
                         let d1 = if d1 > 0.0 { d1 } else { 0.0 };
                         let d2 = if d2 > 0.0 { d2 } else { 0.0 };
-                        s1[l] += co[l] * exp_neg(-g * d1);
-                        s2[l] += co[l] * exp_neg(-g * d2);
-                    }
-                    // In f64 every FLUSH groups, as the AVX2 kernel does.
-                    if ((j - c0) / LANES) % FLUSH == FLUSH - 1 || j + LANES >= c1 {
-                        for l in 0..LANES {
-                            t1[l] += s1[l] as f64;
-                            t2[l] += s2[l] as f64;
-                        }
-                        s1 = [0.0; LANES];
-                        s2 = [0.0; LANES];
+                        // Each f32 term summed in f64, as the AVX2 kernel does.
+                        t1[l] += (co[l] * exp_neg(-g * d1)) as f64;
+                        t2[l] += (co[l] * exp_neg(-g * d2)) as f64;
                     }
                 }
                 h[r] += t1.iter().sum::<f64>();
@@ -837,7 +842,7 @@ impl SvmModel {
             c0 = c1;
         }
         for r in 0..rows {
-            out[r] = h[r] + self.file.bias;
+            out[r] = h[r] * self.coef_scale + self.file.bias;
         }
     }
 
@@ -913,10 +918,13 @@ impl SvmModel {
                     // SAFETY: j + LANES64 <= mp <= sv_norm.len() == coef.len().
                     let sn = _mm256_loadu_pd(sn_all.add(j));
                     let co = _mm256_loadu_pd(co_all.add(j));
-                    for k in 0..GROUP {
+                    let arg: [__m256d; GROUP] = std::array::from_fn(|k| {
                         let dd = _mm256_fnmadd_pd(two, a[k], _mm256_add_pd(q[k], sn));
-                        let dd = _mm256_max_pd(dd, zero);
-                        s[k] = _mm256_fmadd_pd(co, exp_neg64_avx2(_mm256_mul_pd(neg_g, dd)), s[k]);
+                        _mm256_mul_pd(neg_g, _mm256_max_pd(dd, zero))
+                    });
+                    let kv = exp_neg64_avx2(arg);
+                    for k in 0..GROUP {
+                        s[k] = _mm256_fmadd_pd(co, kv[k], s[k]);
                     }
                 }
                 for k in 0..GROUP {
@@ -1002,75 +1010,116 @@ fn block_fits(
         && sv_norm_len >= mp
 }
 
-/// `geom::exp_neg` on eight lanes: the same operations in the same order (see `SvmModel::decision_block_avx2`).
+/// `geom::exp_neg` on `N` registers of eight lanes: the same operations in the same order on each lane (see
+/// `SvmModel::decision_block_avx2`), each step applied to all `N` before the next. One `exp` is a chain of about
+/// 25 dependent operations; written for one register and called in a loop, the compiler kept the loop rolled and
+/// the CPU overlapped only a few chains, so the `exp` took half the kernel's time. `N` independent chains in one
+/// instruction stream fill the pipelines.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-unsafe fn exp_neg_avx2(x: std::arch::x86_64::__m256) -> std::arch::x86_64::__m256 {
+unsafe fn exp_neg_avx2<const N: usize>(
+    x: [std::arch::x86_64::__m256; N],
+) -> [std::arch::x86_64::__m256; N] {
     use crate::geom::expf;
     use std::arch::x86_64::*;
-    let x = _mm256_max_ps(_mm256_set1_ps(expf::LOW), x); // LOW > x ? LOW : x
-    let x = _mm256_min_ps(_mm256_setzero_ps(), x); // 0 < x ? 0 : x
-    let magic = _mm256_set1_ps(expf::MAGIC);
-    let t = _mm256_add_ps(
-        _mm256_mul_ps(x, _mm256_set1_ps(std::f32::consts::LOG2_E)),
-        magic,
+    let (low, zero) = (_mm256_set1_ps(expf::LOW), _mm256_setzero_ps());
+    let (log2e, magic) = (
+        _mm256_set1_ps(std::f32::consts::LOG2_E),
+        _mm256_set1_ps(expf::MAGIC),
     );
-    let n = _mm256_sub_ps(t, magic);
-    let ni = _mm256_sub_epi32(
-        _mm256_castps_si256(t),
-        _mm256_set1_epi32(expf::MAGIC.to_bits() as i32),
-    );
-    let r = _mm256_sub_ps(
-        _mm256_sub_ps(x, _mm256_mul_ps(n, _mm256_set1_ps(expf::C1))),
-        _mm256_mul_ps(n, _mm256_set1_ps(expf::C2)),
-    );
-    let mut p = _mm256_set1_ps(expf::P[0]);
-    for c in &expf::P[1..] {
-        p = _mm256_add_ps(_mm256_mul_ps(p, r), _mm256_set1_ps(*c));
+    let magic_bits = _mm256_set1_epi32(expf::MAGIC.to_bits() as i32);
+    let (c1, c2) = (_mm256_set1_ps(expf::C1), _mm256_set1_ps(expf::C2));
+    let mut x = x;
+    let mut n = [zero; N];
+    let mut ni = [_mm256_setzero_si256(); N];
+    let mut r = [zero; N];
+    let mut p = [zero; N];
+    for i in 0..N {
+        x[i] = _mm256_max_ps(low, x[i]); // LOW > x ? LOW : x
+        x[i] = _mm256_min_ps(zero, x[i]); // 0 < x ? 0 : x
     }
-    let e = _mm256_add_ps(
-        _mm256_add_ps(_mm256_mul_ps(_mm256_mul_ps(p, r), r), r),
-        _mm256_set1_ps(1.0),
-    );
-    let scale = _mm256_castsi256_ps(_mm256_slli_epi32(
-        _mm256_add_epi32(ni, _mm256_set1_epi32(127)),
-        23,
-    ));
-    _mm256_mul_ps(e, scale)
+    for i in 0..N {
+        let t = _mm256_add_ps(_mm256_mul_ps(x[i], log2e), magic);
+        n[i] = _mm256_sub_ps(t, magic);
+        ni[i] = _mm256_sub_epi32(_mm256_castps_si256(t), magic_bits);
+    }
+    for i in 0..N {
+        r[i] = _mm256_sub_ps(
+            _mm256_sub_ps(x[i], _mm256_mul_ps(n[i], c1)),
+            _mm256_mul_ps(n[i], c2),
+        );
+        p[i] = _mm256_set1_ps(expf::P[0]);
+    }
+    for c in &expf::P[1..] {
+        let c = _mm256_set1_ps(*c);
+        for i in 0..N {
+            p[i] = _mm256_add_ps(_mm256_mul_ps(p[i], r[i]), c);
+        }
+    }
+    let one = _mm256_set1_ps(1.0);
+    let bias = _mm256_set1_epi32(127);
+    let mut out = [zero; N];
+    for i in 0..N {
+        let e = _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(_mm256_mul_ps(p[i], r[i]), r[i]), r[i]),
+            one,
+        );
+        let scale = _mm256_castsi256_ps(_mm256_slli_epi32(_mm256_add_epi32(ni[i], bias), 23));
+        out[i] = _mm256_mul_ps(e, scale);
+    }
+    out
 }
 
-/// `geom::exp_neg64` on four lanes, with fused multiply-adds (see `SvmModel::decision_block64_avx2`).
+/// `geom::exp_neg64` on `N` registers of four lanes, with fused multiply-adds (see
+/// `SvmModel::decision_block64_avx2`), each step applied to all `N` before the next (as [`exp_neg_avx2`]).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline]
-unsafe fn exp_neg64_avx2(x: std::arch::x86_64::__m256d) -> std::arch::x86_64::__m256d {
+unsafe fn exp_neg64_avx2<const N: usize>(
+    x: [std::arch::x86_64::__m256d; N],
+) -> [std::arch::x86_64::__m256d; N] {
     use crate::geom::expd;
     use std::arch::x86_64::*;
-    let x = _mm256_max_pd(_mm256_set1_pd(expd::LOW), x);
-    let x = _mm256_min_pd(_mm256_setzero_pd(), x);
-    let magic = _mm256_set1_pd(expd::MAGIC);
-    let t = _mm256_fmadd_pd(x, _mm256_set1_pd(std::f64::consts::LOG2_E), magic);
-    let n = _mm256_sub_pd(t, magic);
-    let ni = _mm256_sub_epi64(
-        _mm256_castpd_si256(t),
-        _mm256_set1_epi64x(expd::MAGIC.to_bits() as i64),
+    let (low, zero) = (_mm256_set1_pd(expd::LOW), _mm256_setzero_pd());
+    let (log2e, magic) = (
+        _mm256_set1_pd(std::f64::consts::LOG2_E),
+        _mm256_set1_pd(expd::MAGIC),
     );
-    let r = _mm256_fnmadd_pd(n, _mm256_set1_pd(expd::C1), x);
-    let r = _mm256_fnmadd_pd(n, _mm256_set1_pd(expd::C2), r);
-    let mut p = _mm256_set1_pd(expd::P[0]);
-    for c in &expd::P[1..] {
-        p = _mm256_fmadd_pd(p, r, _mm256_set1_pd(*c));
+    let magic_bits = _mm256_set1_epi64x(expd::MAGIC.to_bits() as i64);
+    let (c1, c2) = (_mm256_set1_pd(expd::C1), _mm256_set1_pd(expd::C2));
+    let mut x = x;
+    let mut n = [zero; N];
+    let mut ni = [_mm256_setzero_si256(); N];
+    let mut r = [zero; N];
+    let mut p = [zero; N];
+    for i in 0..N {
+        x[i] = _mm256_min_pd(zero, _mm256_max_pd(low, x[i]));
     }
-    let e = _mm256_add_pd(
-        _mm256_fmadd_pd(_mm256_mul_pd(p, r), r, r),
-        _mm256_set1_pd(1.0),
-    );
-    let scale = _mm256_castsi256_pd(_mm256_slli_epi64(
-        _mm256_add_epi64(ni, _mm256_set1_epi64x(1023)),
-        52,
-    ));
-    _mm256_mul_pd(e, scale)
+    for i in 0..N {
+        let t = _mm256_fmadd_pd(x[i], log2e, magic);
+        n[i] = _mm256_sub_pd(t, magic);
+        ni[i] = _mm256_sub_epi64(_mm256_castpd_si256(t), magic_bits);
+    }
+    for i in 0..N {
+        r[i] = _mm256_fnmadd_pd(n[i], c2, _mm256_fnmadd_pd(n[i], c1, x[i]));
+        p[i] = _mm256_set1_pd(expd::P[0]);
+    }
+    for c in &expd::P[1..] {
+        let c = _mm256_set1_pd(*c);
+        for i in 0..N {
+            p[i] = _mm256_fmadd_pd(p[i], r[i], c);
+        }
+    }
+    let one = _mm256_set1_pd(1.0);
+    let bias = _mm256_set1_epi64x(1023);
+    let mut out = [zero; N];
+    for i in 0..N {
+        let e = _mm256_add_pd(_mm256_fmadd_pd(_mm256_mul_pd(p[i], r[i]), r[i], r[i]), one);
+        let scale = _mm256_castsi256_pd(_mm256_slli_epi64(_mm256_add_epi64(ni[i], bias), 52));
+        out[i] = _mm256_mul_pd(e, scale);
+    }
+    out
 }
 
 // ---------------------------------------------------------------------------------------------------------------
@@ -1929,8 +1978,8 @@ mod tests {
         // Queries: every 3rd sample of the same takes (training and unseen frames alike).
         let qi: Vec<usize> = (0..n).step_by(3).take(4000).collect();
         // nu 0.1 gives coefficients of about 5 on this sample; the smaller nus push them toward and past
-        // MAX_DUAL_COEF, where f32 is at its worst and then f64 takes over.
-        for nu in [0.1, 0.08, 0.07, 0.02] {
+        // MAX_DUAL_COEF (about 20, 63, 105 and 646), where f32 is at its worst and then f64 takes over.
+        for nu in [0.1, 0.07, 0.05, 0.04, 0.02] {
             let (nsv, worst) = check_against_libsvm(&xt, k, &yt, &rows(&x, k, &qi), nu);
             assert!(
                 worst <= DECISION_TOLERANCE,
@@ -1970,7 +2019,7 @@ mod tests {
                 dims: d,
                 support_vectors: (0..n_sv * d).map(|_| rng.normal()).collect(),
                 dual_coef: (0..n_sv)
-                    .map(|_| rng.normal() * if case % 4 == 1 { 100.0 } else { 1.0 })
+                    .map(|_| rng.normal() * if case % 4 == 1 { 1000.0 } else { 1.0 })
                     .collect(),
                 bias: rng.normal(),
                 platt_a: -1.0,
