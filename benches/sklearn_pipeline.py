@@ -524,8 +524,14 @@ EXTENDED_V3 = EXTENDED_V2 + [
     "toe_height_max",
     "ankle_height_max",
 ]
-KNOWN = {1: EXTENDED_V1, 2: EXTENDED_V2, 3: EXTENDED_V3}
+KNOWN = {1: EXTENDED_V1, 2: EXTENDED_V2, 3: EXTENDED_V3, 4: EXTENDED_V3}
 COLUMNS = set(EXTENDED_V1) | set(EXTENDED_V3)  # a model may use any subset, in any order
+
+
+def sink_clamp(feature_version):
+    """v4 (src/features.rs SINK_CLAMP_M) clamps the relative toe and ankle heights at 5 cm below their floor
+    levels; the column names stay v3's."""
+    return 0.05 if feature_version >= 4 else None
 
 
 def _dot(a, b):
@@ -579,9 +585,10 @@ def _window_median(v, lo, hi):
     return a + (b - a) * 0.5
 
 
-def features(times, pos, roles, normal, d, names=EXTENDED_V2):
+def features(times, pos, roles, normal, d, names=EXTENDED_V2, clamp=None):
     """Per foot (left, right) an (n, len(names)) matrix of the named columns. Names of the v1 set (22 columns,
-    `toe_height_min3`, `toe_speed_med5`) select v1's floor level as well."""
+    `toe_height_min3`, `toe_speed_med5`) select v1's floor level as well; `clamp` (m, `sink_clamp`) bounds the
+    relative heights from below."""
     n = len(times)
     level_v1 = "toe_height_min3" in names or "toe_speed_med5" in names
     P = lambda role: pos[:, roles[role]]  # noqa: E731
@@ -615,6 +622,9 @@ def features(times, pos, roles, normal, d, names=EXTENDED_V2):
 
     toe_rel = [h - level(h) for h in toe_h]
     ank_rel = [h - level(h) for h in ank_h]
+    if clamp is not None:
+        toe_rel = [np.maximum(v, -clamp) for v in toe_rel]
+        ank_rel = [np.maximum(v, -clamp) for v in ank_rel]
     hl, hr = feet[0][0], feet[1][0]
     pn = np.cross(hl - hc, hr - hc)
     hip_axis = hr - hl
@@ -714,12 +724,12 @@ def features(times, pos, roles, normal, d, names=EXTENDED_V2):
 # -----------------------------------------------------------------------------------------------------------
 
 
-def analyse(take, names):
+def analyse(take, names, clamp=None):
     s = make_samples(take)
     filt = abf(s)
     filt = fill_missing(s.times, filt)
     normal, d = ground_plane(filt, take.roles)
-    f = features(s.times, filt, take.roles, normal, d, names)
+    f = features(s.times, filt, take.roles, normal, d, names, clamp)
     return s, f
 
 
@@ -823,9 +833,9 @@ def write_detect_csv(path, times, labels, probs):
 class SklearnModel:
     """StandardScaler + NuSVC + Platt (A, B) on the grouped out-of-fold decision values."""
 
-    def __init__(self, scaler, svc, platt, names, gate=None, smoothing=None):
+    def __init__(self, scaler, svc, platt, names, gate=None, smoothing=None, clamp=None):
         self.scaler, self.svc, self.platt, self.names, self.gate = scaler, svc, platt, names, gate
-        self.smoothing = smoothing
+        self.smoothing, self.clamp = smoothing, clamp
 
     def decision(self, X):
         return self.svc.decision_function(self.scaler.transform(X))
@@ -845,6 +855,7 @@ def save_model(model, path):
                 "names": model.names,
                 "gate": model.gate,
                 "smoothing": model.smoothing,
+                "clamp": model.clamp,
             },
             f,
         )
@@ -854,7 +865,13 @@ def load_model(path):
     with open(path, "rb") as f:
         d = pickle.load(f)
     return SklearnModel(
-        d["scaler"], d["svc"], tuple(d["platt"]), d["names"], d.get("gate"), d.get("smoothing")
+        d["scaler"],
+        d["svc"],
+        tuple(d["platt"]),
+        d["names"],
+        d.get("gate"),
+        d.get("smoothing"),
+        d.get("clamp"),
     )
 
 
@@ -868,6 +885,7 @@ class ShippedModel:
         self.gate = full.get("height_gate_m")
         self.smoothing = full.get("smoothing")
         self.names = m["features"]
+        self.clamp = sink_clamp(full["feature_version"])
         unknown = [c for c in self.names if c not in COLUMNS]
         if unknown:
             raise ValueError(f"{path}: features {unknown} are not implemented here")
@@ -913,7 +931,7 @@ def detect(path, model, out_path, stages=None):
     normal, d = ground_plane(filt, take.roles)
     t.append(time.perf_counter())
     k = len(model.names)
-    f = features(s.times, filt, take.roles, normal, d, with_gate_columns(model.names))
+    f = features(s.times, filt, take.roles, normal, d, with_gate_columns(model.names), model.clamp)
     t.append(time.perf_counter())
     n = len(s.times)
     h = model.decision(np.vstack([x[:, :k] for x in f]))
@@ -1065,7 +1083,7 @@ def cmd_train(a):
     for take_path, label_path, subject in items:
         take = read_take(take_path)
         lab = read_labels(label_path, len(take.times))
-        s, feats = analyse(take, with_gate_columns(names))
+        s, feats = analyse(take, with_gate_columns(names), sink_clamp(full["feature_version"]))
         first = np.unique(s.frame_to_sample, return_index=True)[1]  # a sample's label is its first frame's
         g = subjects.index(subject)
         for foot in range(2):
@@ -1094,7 +1112,9 @@ def cmd_train(a):
     platt = sigmoid_train(oof, np.where(Yu, 1.0, -1.0))
     sc, svc = fit_svc(Xu, Yu, nu, gamma)
     secs = time.perf_counter() - t0
-    model = SklearnModel(sc, svc, platt, names, gate, full.get("smoothing"))
+    model = SklearnModel(
+        sc, svc, platt, names, gate, full.get("smoothing"), sink_clamp(full["feature_version"])
+    )
     save_model(model, a.output)
     info = {
         "takes": len(items),
@@ -1213,7 +1233,7 @@ def cmd_bench(a):
     stages = {k: _median([s[k] for s in stage_runs]) for k in stage_runs[0]}
     # Predict only: scaler + decision_function on this take's feature rows (both feet), then one foot.
     take = read_take(a.take)
-    s, f = analyse(take, model.names)
+    s, f = analyse(take, model.names, model.clamp)
     Xb = np.vstack(f)
     pred_both, pred_one, pred_dec = [], [], []
     for _ in range(a.runs):

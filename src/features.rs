@@ -9,6 +9,7 @@
 //! (issue 3 measures each):
 //! * `toe_height_rel`, `ankle_height_rel`: heights minus that joint's own floor level (5th percentile over
 //!   the take of the height after a +-67 ms running median), so a plane through the physical floor and one through the toe joints give the same value.
+//!   Clamped at [`SINK_CLAMP_M`] below that level (since FEATURE_VERSION 4), as is every column built from them.
 //! * `toe_fwd`, `toe_lat`, `toe_up`: the toe relative to the pelvis in a body frame (up = plane normal, lateral
 //!   = hip-to-hip axis on the floor, forward = up x lateral), in leg lengths, replacing camera x/y/z.
 //! * `toe_vspeed`, `toe_hspeed`, `ankle_vspeed`, `ankle_hspeed`: speed split along / across the floor normal,
@@ -44,7 +45,17 @@ pub enum FeatureSet {
 }
 
 /// Bumped whenever a feature's definition changes: a model trained on other definitions is refused.
-pub const FEATURE_VERSION: u32 = 3;
+/// v4: relative heights clamped at [`SINK_CLAMP_M`].
+pub const FEATURE_VERSION: u32 = 4;
+
+/// How far below its floor level a toe or ankle's relative height may read (m). Real Kinect feet sink through
+/// the floor (a UTKinect foot read 25-47 cm under it, slow, the other foot up, and the unclamped SVM called it
+/// not planted for 12 frames: docs/evaluation.md, "Where the remaining errors are"), while the simulated training copies
+/// never go there, so the SVM's answer below the floor was an extrapolation. Any depth past a few centimetres
+/// says the same thing, "at or under the floor"; 5 cm was set before measuring. Held out, against no clamp:
+/// CMU +0.08, Bandai +0.69, real Kinect +0.22 points (3 and 10 cm measured too: docs/evaluation.md, "Sink
+/// clamp").
+pub const SINK_CLAMP_M: f64 = 0.05;
 
 pub const PAPER_NAMES: [&str; 10] = [
     "f1_toe_height",
@@ -304,14 +315,14 @@ pub fn compute(
         .iter()
         .map(|v| {
             let l = level(v);
-            v.iter().map(|h| h - l).collect()
+            v.iter().map(|h| (h - l).max(-SINK_CLAMP_M)).collect()
         })
         .collect();
     let ank_rel: Vec<Vec<f64>> = ank_h
         .iter()
         .map(|v| {
             let l = level(v);
-            v.iter().map(|h| h - l).collect()
+            v.iter().map(|h| (h - l).max(-SINK_CLAMP_M)).collect()
         })
         .collect();
 
