@@ -524,7 +524,6 @@ EXTENDED_V3 = EXTENDED_V2 + [
     "toe_height_max",
     "ankle_height_max",
 ]
-KNOWN = {1: EXTENDED_V1, 2: EXTENDED_V2, 3: EXTENDED_V3, 4: EXTENDED_V3}
 COLUMNS = set(EXTENDED_V1) | set(EXTENDED_V3)  # a model may use any subset, in any order
 
 
@@ -1075,6 +1074,7 @@ def cmd_train(a):
         sys.exit(f"{a.model_json}: features {unknown} are not implemented here")
     nu = shipped["nu"] if a.nu is None else a.nu
     gamma = shipped["gamma"] if a.gamma is None else a.gamma
+    clamp = sink_clamp(full["feature_version"])
     with open(a.list) as f:
         items = [line.split() for line in f if line.strip()]
     subjects = sorted({it[2] for it in items})
@@ -1083,7 +1083,7 @@ def cmd_train(a):
     for take_path, label_path, subject in items:
         take = read_take(take_path)
         lab = read_labels(label_path, len(take.times))
-        s, feats = analyse(take, with_gate_columns(names), sink_clamp(full["feature_version"]))
+        s, feats = analyse(take, with_gate_columns(names), clamp)
         first = np.unique(s.frame_to_sample, return_index=True)[1]  # a sample's label is its first frame's
         g = subjects.index(subject)
         for foot in range(2):
@@ -1112,9 +1112,7 @@ def cmd_train(a):
     platt = sigmoid_train(oof, np.where(Yu, 1.0, -1.0))
     sc, svc = fit_svc(Xu, Yu, nu, gamma)
     secs = time.perf_counter() - t0
-    model = SklearnModel(
-        sc, svc, platt, names, gate, full.get("smoothing"), sink_clamp(full["feature_version"])
-    )
+    model = SklearnModel(sc, svc, platt, names, gate, full.get("smoothing"), clamp)
     save_model(model, a.output)
     info = {
         "takes": len(items),
