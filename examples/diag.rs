@@ -3,7 +3,8 @@
 //!
 //! Environment (all optional; unset = the shipped recipe):
 //! * `GRID`: decision settings, e.g. `t0.5,h0.15@0.45` (threshold at 0.5; HMM with a 0.15 s switch time and
-//!   threshold 0.45).
+//!   threshold 0.45); `j0.15@0.45/10` is the joint two-foot decoder with that HMM and a cost of 10 per
+//!   second on neither foot planted.
 //! * `FP_CAP`: training-sample cap; `FP_NU`, `FP_GAMMA`: the nu / gamma-scale grid, `:`-separated (one value
 //!   each fixes the cell).
 //! * `FP_INSAMPLE`: score CMU with the all-CMU model, i.e. on its own training takes (an optimistic ceiling).
@@ -19,6 +20,9 @@
 //!   frame times instead of carrying the clean 120 Hz labels over (training and scoring).
 //! * `FP_NOISE_OFF=white,wander,float,jumps,states,scale`: the calibrated simulator with those effects off.
 //! * `FP_ORACLE`: also score the reference rule applied to the Kinect-like copies themselves.
+//! * `FP_DECIMATE=c1:c2`: also train on those copies of every CMU clip resampled at UTKinect's irregular
+//!   rate (steps of 2/4/6/8 frame ids in its measured shares, 2 % repeated ids); CMU is still scored on the
+//!   30 Hz copies only.
 //! * `FP_CLIP=<CMU clip>`: print every frame of that clip's first Kinect-like copy, truth, decision, and the
 //!   noisy and clean foot heights and speeds side by side.
 use footplant::classify::Method;
@@ -29,11 +33,68 @@ use footplant::pipeline::{self, DetectOptions};
 use footplant::smooth::{Smoothing, SmoothingKind};
 use std::path::Path;
 
-fn settings() -> Vec<(String, Smoothing)> {
+/// A decision setting of the grid: the model's smoothing, and for `j` settings the joint two-foot decoder's
+/// flight cost (log-probability per second of neither foot planted; 0 = the per-foot HMM).
+#[derive(Clone, Copy)]
+struct Setting {
+    sm: Smoothing,
+    flight: f64,
+}
+
+/// Viterbi over the four joint states (bit 0 left planted, bit 1 right planted): each foot switches as in the
+/// per-foot HMM, and a state with neither foot planted costs `flight * dt` more.
+fn viterbi_joint(p: [&[f64]; 2], times: &[f64], tau: f64, thr: f64, flight: f64) -> [Vec<bool>; 2] {
+    let n = times.len();
+    let (lt, lnt) = (thr.ln(), (1.0 - thr).ln());
+    let emit = |v: f64, planted: bool| {
+        let v = v.clamp(1e-4, 1.0 - 1e-4);
+        if planted {
+            v.ln() - lt
+        } else {
+            (1.0 - v).ln() - lnt
+        }
+    };
+    let e = |i: usize, s: usize| emit(p[0][i], s & 1 == 1) + emit(p[1][i], s & 2 == 2);
+    let mut score: [f64; 4] = std::array::from_fn(|s| e(0, s));
+    let mut back: Vec<[u8; 4]> = vec![[0, 1, 2, 3]];
+    for i in 1..n {
+        let dt = (times[i] - times[i - 1]).max(0.0);
+        let sw = (1.0 - (-dt / tau.max(1e-6)).exp()).clamp(1e-12, 0.5);
+        let (ls, lk) = (sw.ln(), (1.0 - sw).ln());
+        let mut next = [f64::NEG_INFINITY; 4];
+        let mut b = [0u8; 4];
+        for s in 0..4 {
+            for (q, sq) in score.iter().enumerate() {
+                let flips = ((s ^ q) as u32).count_ones();
+                let v = sq + flips as f64 * ls + (2 - flips) as f64 * lk;
+                if v > next[s] {
+                    next[s] = v;
+                    b[s] = q as u8;
+                }
+            }
+            next[s] += e(i, s) - if s == 0 { flight * dt } else { 0.0 };
+        }
+        score = next;
+        back.push(b);
+    }
+    let mut st = (0..4)
+        .max_by(|a, b| score[*a].total_cmp(&score[*b]))
+        .unwrap_or(0) as u8;
+    let mut out = [vec![false; n], vec![false; n]];
+    for i in (0..n).rev() {
+        out[0][i] = st & 1 == 1;
+        out[1][i] = st & 2 == 2;
+        st = back[i][st as usize];
+    }
+    out
+}
+
+fn settings() -> Vec<(String, Setting)> {
     let mut v = Vec::new();
     let spec = std::env::var("GRID").unwrap_or("t0.5,h0.3@0.5".into());
     for s in spec.split(',') {
         let (kind, rest) = s.split_at(1);
+        let (rest, flight) = rest.split_once('/').unwrap_or((rest, "0"));
         let (sw, thr) = rest.split_once('@').unwrap_or((rest, "0.5"));
         let sm = if kind == "t" {
             Smoothing {
@@ -48,25 +109,52 @@ fn settings() -> Vec<(String, Smoothing)> {
                 threshold: thr.parse().unwrap(),
             }
         };
-        v.push((s.to_string(), sm));
+        let flight = if kind == "j" {
+            flight.parse().unwrap()
+        } else {
+            0.0
+        };
+        v.push((s.to_string(), Setting { sm, flight }));
     }
     v
 }
 
 fn score(
     model: &Model,
-    sm: &Smoothing,
+    st: &Setting,
     take: &footplant::take::Take,
     truth: &eval::Truth,
     acc: &mut [eval::Counts; 2],
 ) {
+    let sm = &st.sm;
     let mut m = model.clone();
     m.smoothing = *sm;
     let opts = DetectOptions {
         method: Some(Method::Svm),
         ..Default::default()
     };
-    let d = pipeline::detect(take, &m, &opts).unwrap();
+    let mut d = pipeline::detect(take, &m, &opts).unwrap();
+    if st.flight > 0.0 {
+        let s = &d.analysis.samples;
+        let ns = s.times.len();
+        let mut ps = [vec![0.0; ns], vec![0.0; ns]];
+        for (fr, &si) in s.frame_to_sample.iter().enumerate() {
+            ps[0][si] = d.probs[0][fr];
+            ps[1][si] = d.probs[1][fr];
+        }
+        let raw = viterbi_joint(
+            [&ps[0], &ps[1]],
+            &s.times,
+            sm.switch_time_s,
+            sm.threshold,
+            st.flight,
+        );
+        let ends = s.end_times(&take.times);
+        for (f, r) in raw.iter().enumerate() {
+            let c = footplant::segments::clean_spans(r, &s.times, &ends, &d.segment_settings);
+            d.labels[f] = s.expand(&c);
+        }
+    }
     if std::env::var("FP_EDGES").is_ok() && truth[0].iter().all(|v| v.is_some()) {
         let hist = edge_histogram(&d.labels, truth);
         use std::io::Write;
@@ -158,6 +246,68 @@ fn resample(clean: &footplant::take::Take, times: &[f64]) -> footplant::take::Ta
     out.times = times.to_vec();
     out.lines = vec![0; times.len()];
     out
+}
+
+/// UTKinect's frame-id steps between rows, measured over its 13 files (4,380 steps; 0 = a repeated id):
+/// 0: 84, 2: 640, 4: 1,531, 6: 1,512, 8: 661, 10 and more: 36 (folded into 10).
+const UT_STEPS: [(usize, f64); 6] = [
+    (0, 84.0),
+    (2, 640.0),
+    (4, 1531.0),
+    (6, 1512.0),
+    (8, 661.0),
+    (10, 36.0),
+];
+
+/// A 30 Hz Kinect-like copy resampled the way UTKinect's rows sample its 30 fps stream (a seeded draw).
+fn decimate(
+    t: &footplant::take::Take,
+    l: &[Vec<bool>; 2],
+    seed: u64,
+) -> (footplant::take::Take, [Vec<bool>; 2]) {
+    let mut x = seed ^ 0x9e37_79b9_7f4a_7c15;
+    let mut uni = || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let total: f64 = UT_STEPS.iter().map(|s| s.1).sum();
+    let mut keep = Vec::new();
+    let mut i = 0usize;
+    while i < t.n_frames() {
+        keep.push(i);
+        let mut u = uni() * total;
+        let mut step = 4;
+        for (s, w) in UT_STEPS {
+            if u < w {
+                step = s;
+                break;
+            }
+            u -= w;
+        }
+        i += step;
+    }
+    let nj = t.n_joints();
+    let mut o = t.clone();
+    o.times = keep.iter().map(|&k| t.times[k]).collect();
+    o.positions = keep
+        .iter()
+        .flat_map(|&k| t.positions[k * nj..(k + 1) * nj].to_vec())
+        .collect();
+    o.tracking = keep
+        .iter()
+        .flat_map(|&k| t.tracking[k * nj..(k + 1) * nj].to_vec())
+        .collect();
+    o.lines = keep
+        .iter()
+        .map(|&k| t.lines.get(k).copied().unwrap_or(0))
+        .collect();
+    let ol = [
+        keep.iter().map(|&k| l[0][k]).collect(),
+        keep.iter().map(|&k| l[1][k]).collect(),
+    ];
+    (o, ol)
 }
 
 fn line(name: &str, c: &[eval::Counts; 2]) -> String {
@@ -298,18 +448,30 @@ fn main() -> footplant::error::Result<()> {
     subjects.dedup();
     let grid = settings();
     let fold_of = |s: &str| subjects.iter().position(|x| x == s).unwrap() % experiment::FOLDS;
+    let decimated: Vec<usize> = std::env::var("FP_DECIMATE")
+        .map(|v| v.split(':').map(|x| x.parse().unwrap()).collect())
+        .unwrap_or_default();
     let tt = |keep: &dyn Fn(&str) -> bool| {
         let mut takes = Vec::new();
         for clip in &pd.cmu {
             if !keep(&clip.subject) {
                 continue;
             }
-            for (t, l) in &clip.copies {
+            let group = subjects.iter().position(|s| *s == clip.subject).unwrap() as u32;
+            for (c, (t, l)) in clip.copies.iter().enumerate() {
                 takes.push(footplant::train::TrainingTake {
                     take: t.clone(),
                     labels: l.clone(),
-                    group: subjects.iter().position(|s| *s == clip.subject).unwrap() as u32,
+                    group,
                 });
+                if decimated.contains(&c) {
+                    let (dt, dl) = decimate(t, l, experiment::seed_for(&clip.name, c));
+                    takes.push(footplant::train::TrainingTake {
+                        take: dt,
+                        labels: dl,
+                        group,
+                    });
+                }
             }
         }
         takes
@@ -363,7 +525,7 @@ fn main() -> footplant::error::Result<()> {
                 )?;
                 let (t, l) = &clip.copies[0];
                 let mut mm = m.clone();
-                mm.smoothing = grid[0].1;
+                mm.smoothing = grid[0].1.sm;
                 let d = pipeline::detect(
                     t,
                     &mm,
@@ -438,11 +600,18 @@ fn main() -> footplant::error::Result<()> {
         }
         // Real takes with every frame labelled (standing ones) are written to the edges file as "real".
         std::env::set_var("FP_PHASE", "real");
+        let mut by_motion: std::collections::BTreeMap<String, [eval::Counts; 2]> =
+            Default::default();
         for et in &pd.real {
-            score(&m, sm, &et.take, &et.truth, &mut r);
+            let mut one = [eval::Counts::default(); 2];
+            score(&m, sm, &et.take, &et.truth, &mut one);
+            for f in 0..2 {
+                r[f].add(&one[f]);
+                by_motion.entry(et.motion.clone()).or_default()[f].add(&one[f]);
+            }
             if std::env::var("FP_DUMP").is_ok() {
                 let mut mm = m.clone();
-                mm.smoothing = *sm;
+                mm.smoothing = sm.sm;
                 let opts = DetectOptions {
                     method: Some(Method::Svm),
                     ..Default::default()
@@ -472,6 +641,9 @@ fn main() -> footplant::error::Result<()> {
                     }
                 }
             }
+        }
+        for (mo, c) in &by_motion {
+            println!("  real {name} {mo:50} {}", line("", c));
         }
         println!(
             "{name:12} | {} | {} | {}",
