@@ -23,6 +23,13 @@
 //! * `FP_DECIMATE=c1:c2`: also train on those copies of every CMU clip resampled at UTKinect's irregular
 //!   rate (steps of 2/4/6/8 frame ids in its measured shares, 2 % repeated ids); CMU is still scored on the
 //!   30 Hz copies only.
+//! * `FP_SLIP`: only measure how fast a planted foot reads while the other foot is clearly lifted (toe and
+//!   ankle more than 10 cm up): on the real takes' support-rule frames and on the Kinect-like copies' planted
+//!   frames, per source, unfiltered; then exit.
+//! * `FP_SLIP_SIM=q:d`: train on copies where a planted foot (carried-over label) slips: per planted frame
+//!   with probability q a 1-3 frame episode moves its toe and ankle joints together by a horizontal offset of
+//!   d metres (times 0.5-1.5, random direction), labels unchanged; CMU is still scored on the copies as
+//!   simulated.
 //! * `FP_CLIP=<CMU clip>`: print every frame of that clip's first Kinect-like copy, truth, decision, and the
 //!   noisy and clean foot heights and speeds side by side.
 use footplant::classify::Method;
@@ -310,6 +317,56 @@ fn decimate(
     (o, ol)
 }
 
+/// Stance slips (`FP_SLIP_SIM`): see the header.
+fn slip(
+    t: &footplant::take::Take,
+    l: &[Vec<bool>; 2],
+    seed: u64,
+    q: f64,
+    d: f64,
+) -> footplant::take::Take {
+    use footplant::take::Role;
+    let mut x = seed ^ 0x51_7cc1_b727_220a;
+    let mut uni = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut o = t.clone();
+    let nj = t.n_joints();
+    for (foot, roles) in [
+        [Role::LeftToe, Role::LeftAnkle],
+        [Role::RightToe, Role::RightAnkle],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let js: Vec<usize> = roles.iter().filter_map(|r| t.joint(*r)).collect();
+        let mut i = 0;
+        while i < t.n_frames() {
+            if l[foot][i] && uni() < q {
+                let len = 1 + (uni() * 3.0) as usize;
+                let a = uni() * std::f64::consts::TAU;
+                let m = d * (0.5 + uni());
+                let off = [m * a.cos(), 0.0, m * a.sin()];
+                let planted = l[foot].iter().enumerate().skip(i).take(len);
+                for (k, _) in planted.take_while(|(_, p)| **p) {
+                    for &j in &js {
+                        let v = &mut o.positions[k * nj + j];
+                        for c in 0..3 {
+                            v[c] += off[c];
+                        }
+                    }
+                }
+                i += len;
+            }
+            i += 1;
+        }
+    }
+    o
+}
+
 fn line(name: &str, c: &[eval::Counts; 2]) -> String {
     let mut o = c[0];
     o.add(&c[1]);
@@ -430,6 +487,60 @@ fn main() -> footplant::error::Result<()> {
             et.truth = eval::full_truth(&l);
         }
     }
+    if std::env::var("FP_SLIP").is_ok() {
+        let mut groups: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
+        let mut add = |group: String, take: &footplant::take::Take, truth: &eval::Truth| {
+            let a = pipeline::analyse(
+                take,
+                &footplant::denoise::FilterSettings {
+                    kind: footplant::denoise::FilterKind::None,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let f = &a.features;
+            let col = |foot: usize, n: &str| f.column(foot, n).unwrap();
+            for (foot, tf) in truth.iter().enumerate() {
+                let (ot, oa) = (
+                    col(1 - foot, "toe_height_rel"),
+                    col(1 - foot, "ankle_height_rel"),
+                );
+                let (vt, va) = (col(foot, "f9_toe_speed"), col(foot, "f10_ankle_speed"));
+                for (fr, t) in tf.iter().enumerate() {
+                    let si = a.samples.frame_to_sample[fr];
+                    if *t == Some(true) && ot[si] > 0.10 && oa[si] > 0.10 {
+                        groups
+                            .entry(group.clone())
+                            .or_default()
+                            .push(vt[si].min(va[si]));
+                    }
+                }
+            }
+        };
+        for clip in &pd.cmu {
+            for (t, l) in &clip.copies {
+                add(format!("CMU {}", clip.motion), t, &eval::full_truth(l));
+            }
+        }
+        for et in &pd.bandai {
+            add("Bandai".into(), &et.take, &et.truth);
+        }
+        for et in &pd.real {
+            add(format!("real {}", et.motion), &et.take, &et.truth);
+        }
+        for (g, v) in &groups {
+            let share =
+                |x: f64| 100.0 * v.iter().filter(|s| **s > x).count() as f64 / v.len() as f64;
+            println!(
+                "SLIP {g:55} frames {:6} | min(toe, ankle) speed > 0.5 m/s {:5.1} % | > 1 {:5.1} % | > 2 {:5.1} %",
+                v.len(),
+                share(0.5),
+                share(1.0),
+                share(2.0)
+            );
+        }
+        return Ok(());
+    }
     let mut cfg = experiment::default_recipe();
     // Experiment knobs (unset: the shipped recipe): FP_CAP training-sample cap, FP_NU / FP_GAMMA one grid cell.
     if let Some(svm) = cfg.svm.as_mut() {
@@ -451,6 +562,10 @@ fn main() -> footplant::error::Result<()> {
     let decimated: Vec<usize> = std::env::var("FP_DECIMATE")
         .map(|v| v.split(':').map(|x| x.parse().unwrap()).collect())
         .unwrap_or_default();
+    let slip_sim: Option<(f64, f64)> = std::env::var("FP_SLIP_SIM").ok().map(|v| {
+        let (q, d) = v.split_once(':').unwrap();
+        (q.parse().unwrap(), d.parse().unwrap())
+    });
     let tt = |keep: &dyn Fn(&str) -> bool| {
         let mut takes = Vec::new();
         for clip in &pd.cmu {
@@ -459,8 +574,12 @@ fn main() -> footplant::error::Result<()> {
             }
             let group = subjects.iter().position(|s| *s == clip.subject).unwrap() as u32;
             for (c, (t, l)) in clip.copies.iter().enumerate() {
+                let take = match slip_sim {
+                    Some((q, d)) => slip(t, l, experiment::seed_for(&clip.name, c), q, d),
+                    None => t.clone(),
+                };
                 takes.push(footplant::train::TrainingTake {
-                    take: t.clone(),
+                    take,
                     labels: l.clone(),
                     group,
                 });
