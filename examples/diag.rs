@@ -255,8 +255,8 @@ fn resample(clean: &footplant::take::Take, times: &[f64]) -> footplant::take::Ta
     out
 }
 
-/// UTKinect's frame-id steps between rows, measured over the 7 files in the data folder (4,464 steps; 0 = a repeated id):
-/// 0: 84, 2: 640, 4: 1,531, 6: 1,512, 8: 661, 10 and more: 36 (folded into 10).
+/// UTKinect's frame-id steps between rows, measured over the 7 files in the data folder (4,464 steps; 0 = a
+/// repeated id): 0: 84, 2: 640, 4: 1,531, 6: 1,512, 8: 661, 10 and more: 36 (folded into 10).
 const UT_STEPS: [(usize, f64); 6] = [
     (0, 84.0),
     (2, 640.0),
