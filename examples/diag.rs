@@ -52,16 +52,8 @@ struct Setting {
 /// per-foot HMM, and a state with neither foot planted costs `flight * dt` more.
 fn viterbi_joint(p: [&[f64]; 2], times: &[f64], tau: f64, thr: f64, flight: f64) -> [Vec<bool>; 2] {
     let n = times.len();
-    let (lt, lnt) = (thr.ln(), (1.0 - thr).ln());
-    let emit = |v: f64, planted: bool| {
-        let v = v.clamp(1e-4, 1.0 - 1e-4);
-        if planted {
-            v.ln() - lt
-        } else {
-            (1.0 - v).ln() - lnt
-        }
-    };
-    let e = |i: usize, s: usize| emit(p[0][i], s & 1 == 1) + emit(p[1][i], s & 2 == 2);
+    let em = footplant::smooth::Emission::new(thr);
+    let e = |i: usize, s: usize| em.log(p[0][i], s & 1 == 1) + em.log(p[1][i], s & 2 == 2);
     let mut score: [f64; 4] = std::array::from_fn(|s| e(0, s));
     let mut back: Vec<[u8; 4]> = vec![[0, 1, 2, 3]];
     for i in 1..n {

@@ -52,26 +52,44 @@ pub fn decide(p: &[f64], times: &[f64], s: &Smoothing) -> Vec<bool> {
     }
 }
 
+/// The HMM's emission scores: log p / threshold for planted, log (1 - p) / (1 - threshold) for not planted,
+/// with p clamped to [1e-4, 1 - 1e-4] and the threshold to [1e-3, 1 - 1e-3].
+#[derive(Clone, Copy, Debug)]
+pub struct Emission {
+    lt: f64,
+    lnt: f64,
+}
+
+impl Emission {
+    pub fn new(threshold: f64) -> Self {
+        let thr = threshold.clamp(1e-3, 1.0 - 1e-3);
+        Emission {
+            lt: thr.ln(),
+            lnt: (1.0 - thr).ln(),
+        }
+    }
+    pub fn log(&self, p: f64, planted: bool) -> f64 {
+        let v = p.clamp(1e-4, 1.0 - 1e-4);
+        if planted {
+            v.ln() - self.lt
+        } else {
+            (1.0 - v).ln() - self.lnt
+        }
+    }
+}
+
 pub fn viterbi(p: &[f64], times: &[f64], switch_time_s: f64) -> Vec<bool> {
     viterbi_at(p, times, switch_time_s, 0.5)
 }
 
 /// Viterbi with emissions p / threshold (planted) and (1 - p) / (1 - threshold) (not planted).
 pub fn viterbi_at(p: &[f64], times: &[f64], switch_time_s: f64, threshold: f64) -> Vec<bool> {
-    let thr = threshold.clamp(1e-3, 1.0 - 1e-3);
-    let (lt, lnt) = (thr.ln(), (1.0 - thr).ln());
     let n = p.len();
     if n == 0 {
         return Vec::new();
     }
-    let emit = |v: f64, planted: bool| {
-        let v = v.clamp(1e-4, 1.0 - 1e-4);
-        if planted {
-            v.ln() - lt
-        } else {
-            (1.0 - v).ln() - lnt
-        }
-    };
+    let em = Emission::new(threshold);
+    let emit = |v: f64, planted: bool| em.log(v, planted);
     let tau = switch_time_s.max(1e-6);
     // score[s] = best log-probability of a path ending in state s; back[i][s] = previous state.
     let mut score = [emit(p[0], false), emit(p[0], true)];
