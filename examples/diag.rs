@@ -258,19 +258,24 @@ const UT_STEPS: [(usize, f64); 6] = [
     (10, 36.0),
 ];
 
+/// Seeded uniforms in [0, 1) (xorshift64) for the harness's own draws; the simulator's generator is private to
+/// `simulate` and these draws are not part of the product.
+fn uniforms(mut x: u64) -> impl FnMut() -> f64 {
+    move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 /// A 30 Hz Kinect-like copy resampled the way UTKinect's rows sample its 30 fps stream (a seeded draw).
 fn decimate(
     t: &footplant::take::Take,
     l: &[Vec<bool>; 2],
     seed: u64,
 ) -> (footplant::take::Take, [Vec<bool>; 2]) {
-    let mut x = seed ^ 0x9e37_79b9_7f4a_7c15;
-    let mut uni = || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut uni = uniforms(seed ^ 0x9e37_79b9_7f4a_7c15);
     let total: f64 = UT_STEPS.iter().map(|s| s.1).sum();
     let mut keep = Vec::new();
     let mut i = 0usize;
@@ -318,13 +323,7 @@ fn slip(
     d: f64,
 ) -> footplant::take::Take {
     use footplant::take::Role;
-    let mut x = seed ^ 0x51_7cc1_b727_220a;
-    let mut uni = move || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        (x >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut uni = uniforms(seed ^ 0x51_7cc1_b727_220a);
     let mut o = t.clone();
     let nj = t.n_joints();
     for (foot, roles) in [
