@@ -24,12 +24,16 @@
 //!   rate (steps of 2/4/6/8 frame ids in its measured shares, 2 % repeated ids); CMU is still scored on the
 //!   30 Hz copies only.
 //! * `FP_SLIP`: only measure how fast a planted foot reads while the other foot is clearly lifted (toe and
-//!   ankle more than 10 cm up): on the real takes' support-rule frames and on the Kinect-like copies' planted
-//!   frames, per source, unfiltered; then exit.
-//! * `FP_SLIP_SIM=q:d`: train on copies where a planted foot (carried-over label) slips: per planted frame
-//!   with probability q a 1-3 frame episode moves its toe and ankle joints together by a horizontal offset of
-//!   d metres (times 0.5-1.5, random direction), labels unchanged; CMU is still scored on the copies as
-//!   simulated.
+//!   ankle more than 10 cm up): on the real takes' support-rule frames (per motion and per half, below) and
+//!   on the Kinect-like copies' planted frames (slipped as `FP_SLIP_SIM` says, if set), per source,
+//!   unfiltered; also how much of the lifted foot's velocity the planted foot follows (`DRAG`) and how far
+//!   the planted toe joint strays from its support run's median position (`RUNS`); then exit.
+//! * `FP_SLIP_SIM=q:d[:s]`: train on copies where a planted foot (carried-over label) slips: per planted
+//!   frame with probability q a 1-3 frame episode moves its toe and ankle joints together by a horizontal
+//!   offset of d metres (times 0.5-1.5, random direction), labels unchanged; with `:s` only on frames where
+//!   the other foot's label is not planted (single support). CMU is still scored on the copies as simulated.
+//! * Real Kinect takes are also scored in two halves by subject (`(half 0)`, `(half 1)`: sorted subject
+//!   names, alternating), so that an effect calibrated with `FP_SLIP` on one half can be scored on the other.
 //! * `FP_CLIP=<CMU clip>`: print every frame of that clip's first Kinect-like copy, truth, decision, and the
 //!   noisy and clean foot heights and speeds side by side.
 use footplant::classify::Method;
@@ -321,6 +325,7 @@ fn slip(
     seed: u64,
     q: f64,
     d: f64,
+    support_only: bool,
 ) -> footplant::take::Take {
     use footplant::take::Role;
     let mut uni = uniforms(seed ^ 0x51_7cc1_b727_220a);
@@ -336,13 +341,14 @@ fn slip(
         let js: Vec<usize> = roles.iter().filter_map(|r| t.joint(*r)).collect();
         let mut i = 0;
         while i < t.n_frames() {
-            if l[foot][i] && uni() < q {
+            if l[foot][i] && !(support_only && l[1 - foot][i]) && uni() < q {
                 let len = 1 + (uni() * 3.0) as usize;
                 let a = uni() * std::f64::consts::TAU;
                 let m = d * (0.5 + uni());
                 let off = [m * a.cos(), 0.0, m * a.sin()];
-                let planted = l[foot].iter().enumerate().skip(i).take(len);
-                for (k, _) in planted.take_while(|(_, p)| **p) {
+                let planted = (i..(i + len).min(t.n_frames()))
+                    .take_while(|&k| l[foot][k] && !(support_only && l[1 - foot][k]));
+                for k in planted {
                     for &j in &js {
                         let v = &mut o.positions[k * nj + j];
                         for c in 0..3 {
@@ -356,6 +362,27 @@ fn slip(
         }
     }
     o
+}
+
+/// `FP_SLIP_SIM=q:d[:s]` (`s`: only on frames where the other foot's label is not planted).
+fn slip_setting() -> Option<(f64, f64, bool)> {
+    std::env::var("FP_SLIP_SIM").ok().map(|v| {
+        let p: Vec<&str> = v.split(':').collect();
+        (
+            p[0].parse().unwrap(),
+            p[1].parse().unwrap(),
+            p.get(2) == Some(&"s"),
+        )
+    })
+}
+
+/// Real takes are dealt into two halves by subject (sorted subject names, alternating), so an effect can be
+/// calibrated on one half and scored on the other.
+fn real_half(pd: &experiment::ProtocolData, subject: &str) -> usize {
+    let mut subj: Vec<&str> = pd.real.iter().map(|e| e.subject.as_str()).collect();
+    subj.sort();
+    subj.dedup();
+    subj.iter().position(|s| *s == subject).unwrap_or(0) % 2
 }
 
 fn line(name: &str, c: &[eval::Counts; 2]) -> String {
@@ -478,9 +505,31 @@ fn main() -> footplant::error::Result<()> {
             et.truth = eval::full_truth(&l);
         }
     }
+    let slip_sim = slip_setting();
     if std::env::var("FP_SLIP").is_ok() {
         let mut groups: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
+        // Drag: how much of the lifted foot's velocity the planted foot's joints follow (sum vs.vw, vw.vw,
+        // vs.vs, frames), toe and ankle joints pooled.
+        let mut drag: std::collections::BTreeMap<String, [f64; 4]> = Default::default();
         let mut add = |group: String, take: &footplant::take::Take, truth: &eval::Truth| {
+            use footplant::take::Role;
+            let nj = take.n_joints();
+            let roles = [
+                [take.joint(Role::LeftToe), take.joint(Role::LeftAnkle)],
+                [take.joint(Role::RightToe), take.joint(Role::RightAnkle)],
+            ];
+            let vel = |j: usize, i: usize| -> Option<[f64; 3]> {
+                if i == 0 || i + 1 >= take.n_frames() {
+                    return None;
+                }
+                let (a, b) = (
+                    take.positions[(i - 1) * nj + j],
+                    take.positions[(i + 1) * nj + j],
+                );
+                let dt = take.times[i + 1] - take.times[i - 1];
+                let v: [f64; 3] = std::array::from_fn(|c| (b[c] - a[c]) / dt);
+                (dt > 0.0 && v.iter().all(|x| x.is_finite())).then_some(v)
+            };
             let a = pipeline::analyse(
                 take,
                 &footplant::denoise::FilterSettings {
@@ -504,13 +553,31 @@ fn main() -> footplant::error::Result<()> {
                             .entry(group.clone())
                             .or_default()
                             .push(vt[si].min(va[si]));
+                        for (js, jw) in roles[foot].iter().zip(&roles[1 - foot]) {
+                            if let (Some(js), Some(jw)) = (*js, *jw) {
+                                if let (Some(vs), Some(vw)) = (vel(js, fr), vel(jw, fr)) {
+                                    let d = drag.entry(group.clone()).or_default();
+                                    for c in 0..3 {
+                                        d[0] += vs[c] * vw[c];
+                                        d[1] += vw[c] * vw[c];
+                                        d[2] += vs[c] * vs[c];
+                                    }
+                                    d[3] += 1.0;
+                                }
+                            }
+                        }
                     }
                 }
             }
         };
         for clip in &pd.cmu {
-            for (t, l) in &clip.copies {
-                add(format!("CMU {}", clip.motion), t, &eval::full_truth(l));
+            for (c, (t, l)) in clip.copies.iter().enumerate() {
+                let t = match slip_sim {
+                    Some((q, d, so)) => slip(t, l, experiment::seed_for(&clip.name, c), q, d, so),
+                    None => t.clone(),
+                };
+                add(format!("CMU {}", clip.motion), &t, &eval::full_truth(l));
+                add("CMU all".into(), &t, &eval::full_truth(l));
             }
         }
         for et in &pd.bandai {
@@ -518,6 +585,114 @@ fn main() -> footplant::error::Result<()> {
         }
         for et in &pd.real {
             add(format!("real {}", et.motion), &et.take, &et.truth);
+            let h = real_half(&pd, &et.subject);
+            add(format!("real half {h}"), &et.take, &et.truth);
+        }
+        // Offsets within support runs: each run of consecutive support-rule frames of a foot (at least 3),
+        // the toe (Kinect foot) joint's offset from the run's median position; an offset over 4 cm is a
+        // glitch (the clean stance foot moves less than that within single support).
+        let mut runs: std::collections::BTreeMap<String, [f64; 8]> = Default::default();
+        let mut add_runs = |group: String, take: &footplant::take::Take, truth: &eval::Truth| {
+            use footplant::take::Role;
+            let a = pipeline::analyse(
+                take,
+                &footplant::denoise::FilterSettings {
+                    kind: footplant::denoise::FilterKind::None,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let f = &a.features;
+            let nj = take.n_joints();
+            for (foot, tf) in truth.iter().enumerate() {
+                let (ot, oa) = (
+                    f.column(1 - foot, "toe_height_rel").unwrap(),
+                    f.column(1 - foot, "ankle_height_rel").unwrap(),
+                );
+                let Some(j) = take.joint([Role::LeftToe, Role::RightToe][foot]) else {
+                    continue;
+                };
+                let sup: Vec<bool> = (0..take.n_frames())
+                    .map(|fr| {
+                        let si = a.samples.frame_to_sample[fr];
+                        tf[fr] == Some(true) && ot[si] > 0.10 && oa[si] > 0.10
+                    })
+                    .collect();
+                let mut i = 0;
+                while i < sup.len() {
+                    if !sup[i] {
+                        i += 1;
+                        continue;
+                    }
+                    let s0 = i;
+                    while i < sup.len() && sup[i] {
+                        i += 1;
+                    }
+                    if i - s0 < 3 {
+                        continue;
+                    }
+                    let med: [f64; 3] = std::array::from_fn(|c| {
+                        let mut v: Vec<f64> =
+                            (s0..i).map(|k| take.positions[k * nj + j][c]).collect();
+                        footplant::geom::median(&mut v).unwrap_or(0.0)
+                    });
+                    let r = runs.entry(group.clone()).or_default();
+                    r[0] += 1.0;
+                    let mut prev = false;
+                    for k in s0..i {
+                        let p = take.positions[k * nj + j];
+                        let o: [f64; 3] = std::array::from_fn(|c| p[c] - med[c]);
+                        let m = (o[0] * o[0] + o[1] * o[1] + o[2] * o[2]).sqrt();
+                        r[1] += 1.0;
+                        if m > 0.04 {
+                            r[2] += 1.0;
+                            if !prev {
+                                r[4] += 1.0;
+                            }
+                            r[5] += o[0].abs();
+                            r[6] += o[1].abs();
+                            r[7] += o[2].abs();
+                        }
+                        if m > 0.08 {
+                            r[3] += 1.0;
+                        }
+                        prev = m > 0.04;
+                    }
+                }
+            }
+        };
+        for clip in &pd.cmu {
+            for (t, l) in &clip.copies {
+                add_runs("CMU".into(), t, &eval::full_truth(l));
+            }
+        }
+        for et in &pd.bandai {
+            add_runs("Bandai".into(), &et.take, &et.truth);
+        }
+        for et in &pd.real {
+            let half = real_half(&pd, &et.subject);
+            add_runs(
+                format!("real {} half {half}", et.motion),
+                &et.take,
+                &et.truth,
+            );
+        }
+        for (g, r) in &runs {
+            let gl = r[2].max(1.0);
+            println!(
+                "RUNS {g:55} runs {:4} frames {:5} | offset > 4 cm {:5.1} % > 8 cm {:5.1} % | episodes {:4} mean len {:.1} | mean |x| {:.3} |y| {:.3} |z| {:.3} m",
+                r[0], r[1], 100.0 * r[2] / r[1], 100.0 * r[3] / r[1], r[4], r[2] / r[4].max(1.0), r[5] / gl, r[6] / gl, r[7] / gl
+            );
+        }
+        for (g, d) in &drag {
+            println!(
+                "DRAG {g:55} joint-frames {:6} | follows {:.3} of the lifted foot's velocity | rms planted {:.2} m/s, lifted {:.2} m/s | corr {:.2}",
+                d[3],
+                d[0] / d[1],
+                (d[2] / d[3]).sqrt(),
+                (d[1] / d[3]).sqrt(),
+                d[0] / (d[1] * d[2]).sqrt()
+            );
         }
         for (g, v) in &groups {
             let share =
@@ -553,10 +728,7 @@ fn main() -> footplant::error::Result<()> {
     let decimated: Vec<usize> = std::env::var("FP_DECIMATE")
         .map(|v| v.split(':').map(|x| x.parse().unwrap()).collect())
         .unwrap_or_default();
-    let slip_sim: Option<(f64, f64)> = std::env::var("FP_SLIP_SIM").ok().map(|v| {
-        let (q, d) = v.split_once(':').unwrap();
-        (q.parse().unwrap(), d.parse().unwrap())
-    });
+
     let tt = |keep: &dyn Fn(&str) -> bool| {
         let mut takes = Vec::new();
         for clip in &pd.cmu {
@@ -566,7 +738,7 @@ fn main() -> footplant::error::Result<()> {
             let group = subjects.iter().position(|s| *s == clip.subject).unwrap() as u32;
             for (c, (t, l)) in clip.copies.iter().enumerate() {
                 let take = match slip_sim {
-                    Some((q, d)) => slip(t, l, experiment::seed_for(&clip.name, c), q, d),
+                    Some((q, d, so)) => slip(t, l, experiment::seed_for(&clip.name, c), q, d, so),
                     None => t.clone(),
                 };
                 takes.push(footplant::train::TrainingTake {
@@ -715,9 +887,11 @@ fn main() -> footplant::error::Result<()> {
         for et in &pd.real {
             let mut one = [eval::Counts::default(); 2];
             score(&m, sm, &et.take, &et.truth, &mut one);
+            let half = format!("(half {})", real_half(&pd, &et.subject));
             for f in 0..2 {
                 r[f].add(&one[f]);
                 by_motion.entry(et.motion.clone()).or_default()[f].add(&one[f]);
+                by_motion.entry(half.clone()).or_default()[f].add(&one[f]);
             }
             if std::env::var("FP_DUMP").is_ok() {
                 let mut mm = m.clone();
