@@ -385,6 +385,179 @@ fn real_half(pd: &experiment::ProtocolData, subject: &str) -> usize {
     subj.iter().position(|s| *s == subject).unwrap_or(0) % 2
 }
 
+/// What `FP_SLIP` gathers per group over the support frames (a foot labelled planted while the other foot's
+/// toe and ankle are both more than 10 cm up, unfiltered): the planted foot's slower joint speed; the drag
+/// sums (planted.lifted, lifted.lifted, planted.planted velocity products and their count, toe and ankle
+/// joints pooled); and over support runs of at least 3 frames, the toe joint's offsets from the run's median
+/// position (runs, frames, frames over 4 cm, over 8 cm, episodes over 4 cm, and the mean |x|, |y|, |z| of
+/// the frames over 4 cm).
+#[derive(Default)]
+struct SlipStats {
+    speeds: Vec<f64>,
+    drag: [f64; 4],
+    runs: [f64; 8],
+}
+
+fn slip_add(stats: &mut [&mut SlipStats], take: &footplant::take::Take, truth: &eval::Truth) {
+    use footplant::take::Role;
+    let a = pipeline::analyse(
+        take,
+        &footplant::denoise::FilterSettings {
+            kind: footplant::denoise::FilterKind::None,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let f = &a.features;
+    let col = |foot: usize, n: &str| f.column(foot, n).unwrap();
+    let nj = take.n_joints();
+    let roles = [
+        [take.joint(Role::LeftToe), take.joint(Role::LeftAnkle)],
+        [take.joint(Role::RightToe), take.joint(Role::RightAnkle)],
+    ];
+    let vel = |j: usize, i: usize| -> Option<[f64; 3]> {
+        if i == 0 || i + 1 >= take.n_frames() {
+            return None;
+        }
+        let (p, q) = (
+            take.positions[(i - 1) * nj + j],
+            take.positions[(i + 1) * nj + j],
+        );
+        let dt = take.times[i + 1] - take.times[i - 1];
+        let v: [f64; 3] = std::array::from_fn(|c| (q[c] - p[c]) / dt);
+        (dt > 0.0 && v.iter().all(|x| x.is_finite())).then_some(v)
+    };
+    for (foot, tf) in truth.iter().enumerate() {
+        let (ot, oa) = (
+            col(1 - foot, "toe_height_rel"),
+            col(1 - foot, "ankle_height_rel"),
+        );
+        let (vt, va) = (col(foot, "f9_toe_speed"), col(foot, "f10_ankle_speed"));
+        let sup: Vec<bool> = (0..take.n_frames())
+            .map(|fr| {
+                let si = a.samples.frame_to_sample[fr];
+                tf[fr] == Some(true) && ot[si] > 0.10 && oa[si] > 0.10
+            })
+            .collect();
+        for fr in (0..sup.len()).filter(|&fr| sup[fr]) {
+            let si = a.samples.frame_to_sample[fr];
+            let mut d = [0.0; 4];
+            for (js, jw) in roles[foot].iter().zip(&roles[1 - foot]) {
+                if let (Some(vs), Some(vw)) =
+                    (js.and_then(|j| vel(j, fr)), jw.and_then(|j| vel(j, fr)))
+                {
+                    for c in 0..3 {
+                        d[0] += vs[c] * vw[c];
+                        d[1] += vw[c] * vw[c];
+                        d[2] += vs[c] * vs[c];
+                    }
+                    d[3] += 1.0;
+                }
+            }
+            for st in stats.iter_mut() {
+                st.speeds.push(vt[si].min(va[si]));
+                st.drag.iter_mut().zip(&d).for_each(|(a, b)| *a += b);
+            }
+        }
+        let Some(j) = roles[foot][0] else { continue };
+        let mut i = 0;
+        while i < sup.len() {
+            let s0 = i;
+            while i < sup.len() && sup[i] {
+                i += 1;
+            }
+            if i - s0 < 3 {
+                i += 1;
+                continue;
+            }
+            let med: [f64; 3] = std::array::from_fn(|c| {
+                let mut v: Vec<f64> = (s0..i).map(|k| take.positions[k * nj + j][c]).collect();
+                footplant::geom::median(&mut v).unwrap_or(0.0)
+            });
+            let mut r = [0.0; 8];
+            r[0] = 1.0;
+            let mut prev = false;
+            for k in s0..i {
+                let p = take.positions[k * nj + j];
+                let o: [f64; 3] = std::array::from_fn(|c| p[c] - med[c]);
+                let m = (o[0] * o[0] + o[1] * o[1] + o[2] * o[2]).sqrt();
+                r[1] += 1.0;
+                if m > 0.04 {
+                    r[2] += 1.0;
+                    r[4] += f64::from(u8::from(!prev));
+                    for c in 0..3 {
+                        r[5 + c] += o[c].abs();
+                    }
+                }
+                r[3] += f64::from(u8::from(m > 0.08));
+                prev = m > 0.04;
+            }
+            for st in stats.iter_mut() {
+                st.runs.iter_mut().zip(&r).for_each(|(a, b)| *a += b);
+            }
+        }
+    }
+}
+
+/// `FP_SLIP`: the support-frame measurements per source (CMU copies slipped as `FP_SLIP_SIM` says).
+fn slip_report(pd: &experiment::ProtocolData, slip_sim: Option<(f64, f64, bool)>) {
+    let mut groups: std::collections::BTreeMap<String, SlipStats> = Default::default();
+    let mut add = |names: Vec<String>, take: &footplant::take::Take, truth: &eval::Truth| {
+        for n in &names {
+            groups.entry(n.clone()).or_default();
+        }
+        // Each take is analysed once and counted into every group it belongs to.
+        let mut sel: Vec<&mut SlipStats> = groups
+            .iter_mut()
+            .filter(|(k, _)| names.contains(k))
+            .map(|(_, v)| v)
+            .collect();
+        slip_add(&mut sel, take, truth);
+    };
+    for clip in &pd.cmu {
+        for (c, (t, l)) in clip.copies.iter().enumerate() {
+            let t = match slip_sim {
+                Some((q, d, so)) => slip(t, l, experiment::seed_for(&clip.name, c), q, d, so),
+                None => t.clone(),
+            };
+            let names = vec![format!("CMU {}", clip.motion), "CMU all".into()];
+            add(names, &t, &eval::full_truth(l));
+        }
+    }
+    for et in &pd.bandai {
+        add(vec!["Bandai".into()], &et.take, &et.truth);
+    }
+    for et in &pd.real {
+        let h = real_half(pd, &et.subject);
+        let names = vec![format!("real {}", et.motion), format!("real half {h}")];
+        add(names, &et.take, &et.truth);
+    }
+    for (g, st) in &groups {
+        let (v, d, r) = (&st.speeds, &st.drag, &st.runs);
+        let share = |x: f64| 100.0 * v.iter().filter(|s| **s > x).count() as f64 / v.len() as f64;
+        println!(
+            "SLIP {g:55} frames {:6} | min(toe, ankle) speed > 0.5 m/s {:5.1} % | > 1 {:5.1} % | > 2 {:5.1} %",
+            v.len(),
+            share(0.5),
+            share(1.0),
+            share(2.0)
+        );
+        println!(
+            "DRAG {g:55} joint-frames {:6} | follows {:.3} of the lifted foot's velocity | rms planted {:.2} m/s, lifted {:.2} m/s | corr {:.2}",
+            d[3],
+            d[0] / d[1],
+            (d[2] / d[3]).sqrt(),
+            (d[1] / d[3]).sqrt(),
+            d[0] / (d[1] * d[2]).sqrt()
+        );
+        let gl = r[2].max(1.0);
+        println!(
+            "RUNS {g:55} runs {:4} frames {:5} | offset > 4 cm {:5.1} % > 8 cm {:5.1} % | episodes {:4} mean len {:.1} | mean |x| {:.3} |y| {:.3} |z| {:.3} m",
+            r[0], r[1], 100.0 * r[2] / r[1], 100.0 * r[3] / r[1], r[4], r[2] / r[4].max(1.0), r[5] / gl, r[6] / gl, r[7] / gl
+        );
+    }
+}
+
 fn line(name: &str, c: &[eval::Counts; 2]) -> String {
     let mut o = c[0];
     o.add(&c[1]);
@@ -507,204 +680,7 @@ fn main() -> footplant::error::Result<()> {
     }
     let slip_sim = slip_setting();
     if std::env::var("FP_SLIP").is_ok() {
-        let mut groups: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
-        // Drag: how much of the lifted foot's velocity the planted foot's joints follow (sum vs.vw, vw.vw,
-        // vs.vs, frames), toe and ankle joints pooled.
-        let mut drag: std::collections::BTreeMap<String, [f64; 4]> = Default::default();
-        let mut add = |group: String, take: &footplant::take::Take, truth: &eval::Truth| {
-            use footplant::take::Role;
-            let nj = take.n_joints();
-            let roles = [
-                [take.joint(Role::LeftToe), take.joint(Role::LeftAnkle)],
-                [take.joint(Role::RightToe), take.joint(Role::RightAnkle)],
-            ];
-            let vel = |j: usize, i: usize| -> Option<[f64; 3]> {
-                if i == 0 || i + 1 >= take.n_frames() {
-                    return None;
-                }
-                let (a, b) = (
-                    take.positions[(i - 1) * nj + j],
-                    take.positions[(i + 1) * nj + j],
-                );
-                let dt = take.times[i + 1] - take.times[i - 1];
-                let v: [f64; 3] = std::array::from_fn(|c| (b[c] - a[c]) / dt);
-                (dt > 0.0 && v.iter().all(|x| x.is_finite())).then_some(v)
-            };
-            let a = pipeline::analyse(
-                take,
-                &footplant::denoise::FilterSettings {
-                    kind: footplant::denoise::FilterKind::None,
-                    ..Default::default()
-                },
-            )
-            .unwrap();
-            let f = &a.features;
-            let col = |foot: usize, n: &str| f.column(foot, n).unwrap();
-            for (foot, tf) in truth.iter().enumerate() {
-                let (ot, oa) = (
-                    col(1 - foot, "toe_height_rel"),
-                    col(1 - foot, "ankle_height_rel"),
-                );
-                let (vt, va) = (col(foot, "f9_toe_speed"), col(foot, "f10_ankle_speed"));
-                for (fr, t) in tf.iter().enumerate() {
-                    let si = a.samples.frame_to_sample[fr];
-                    if *t == Some(true) && ot[si] > 0.10 && oa[si] > 0.10 {
-                        groups
-                            .entry(group.clone())
-                            .or_default()
-                            .push(vt[si].min(va[si]));
-                        for (js, jw) in roles[foot].iter().zip(&roles[1 - foot]) {
-                            if let (Some(js), Some(jw)) = (*js, *jw) {
-                                if let (Some(vs), Some(vw)) = (vel(js, fr), vel(jw, fr)) {
-                                    let d = drag.entry(group.clone()).or_default();
-                                    for c in 0..3 {
-                                        d[0] += vs[c] * vw[c];
-                                        d[1] += vw[c] * vw[c];
-                                        d[2] += vs[c] * vs[c];
-                                    }
-                                    d[3] += 1.0;
-                                }
-                            }
-                        }
-                    }
-                }
-            }
-        };
-        for clip in &pd.cmu {
-            for (c, (t, l)) in clip.copies.iter().enumerate() {
-                let t = match slip_sim {
-                    Some((q, d, so)) => slip(t, l, experiment::seed_for(&clip.name, c), q, d, so),
-                    None => t.clone(),
-                };
-                add(format!("CMU {}", clip.motion), &t, &eval::full_truth(l));
-                add("CMU all".into(), &t, &eval::full_truth(l));
-            }
-        }
-        for et in &pd.bandai {
-            add("Bandai".into(), &et.take, &et.truth);
-        }
-        for et in &pd.real {
-            add(format!("real {}", et.motion), &et.take, &et.truth);
-            let h = real_half(&pd, &et.subject);
-            add(format!("real half {h}"), &et.take, &et.truth);
-        }
-        // Offsets within support runs: each run of consecutive support-rule frames of a foot (at least 3),
-        // the toe (Kinect foot) joint's offset from the run's median position; an offset over 4 cm is a
-        // glitch (the clean stance foot moves less than that within single support).
-        let mut runs: std::collections::BTreeMap<String, [f64; 8]> = Default::default();
-        let mut add_runs = |group: String, take: &footplant::take::Take, truth: &eval::Truth| {
-            use footplant::take::Role;
-            let a = pipeline::analyse(
-                take,
-                &footplant::denoise::FilterSettings {
-                    kind: footplant::denoise::FilterKind::None,
-                    ..Default::default()
-                },
-            )
-            .unwrap();
-            let f = &a.features;
-            let nj = take.n_joints();
-            for (foot, tf) in truth.iter().enumerate() {
-                let (ot, oa) = (
-                    f.column(1 - foot, "toe_height_rel").unwrap(),
-                    f.column(1 - foot, "ankle_height_rel").unwrap(),
-                );
-                let Some(j) = take.joint([Role::LeftToe, Role::RightToe][foot]) else {
-                    continue;
-                };
-                let sup: Vec<bool> = (0..take.n_frames())
-                    .map(|fr| {
-                        let si = a.samples.frame_to_sample[fr];
-                        tf[fr] == Some(true) && ot[si] > 0.10 && oa[si] > 0.10
-                    })
-                    .collect();
-                let mut i = 0;
-                while i < sup.len() {
-                    if !sup[i] {
-                        i += 1;
-                        continue;
-                    }
-                    let s0 = i;
-                    while i < sup.len() && sup[i] {
-                        i += 1;
-                    }
-                    if i - s0 < 3 {
-                        continue;
-                    }
-                    let med: [f64; 3] = std::array::from_fn(|c| {
-                        let mut v: Vec<f64> =
-                            (s0..i).map(|k| take.positions[k * nj + j][c]).collect();
-                        footplant::geom::median(&mut v).unwrap_or(0.0)
-                    });
-                    let r = runs.entry(group.clone()).or_default();
-                    r[0] += 1.0;
-                    let mut prev = false;
-                    for k in s0..i {
-                        let p = take.positions[k * nj + j];
-                        let o: [f64; 3] = std::array::from_fn(|c| p[c] - med[c]);
-                        let m = (o[0] * o[0] + o[1] * o[1] + o[2] * o[2]).sqrt();
-                        r[1] += 1.0;
-                        if m > 0.04 {
-                            r[2] += 1.0;
-                            if !prev {
-                                r[4] += 1.0;
-                            }
-                            r[5] += o[0].abs();
-                            r[6] += o[1].abs();
-                            r[7] += o[2].abs();
-                        }
-                        if m > 0.08 {
-                            r[3] += 1.0;
-                        }
-                        prev = m > 0.04;
-                    }
-                }
-            }
-        };
-        for clip in &pd.cmu {
-            for (t, l) in &clip.copies {
-                add_runs("CMU".into(), t, &eval::full_truth(l));
-            }
-        }
-        for et in &pd.bandai {
-            add_runs("Bandai".into(), &et.take, &et.truth);
-        }
-        for et in &pd.real {
-            let half = real_half(&pd, &et.subject);
-            add_runs(
-                format!("real {} half {half}", et.motion),
-                &et.take,
-                &et.truth,
-            );
-        }
-        for (g, r) in &runs {
-            let gl = r[2].max(1.0);
-            println!(
-                "RUNS {g:55} runs {:4} frames {:5} | offset > 4 cm {:5.1} % > 8 cm {:5.1} % | episodes {:4} mean len {:.1} | mean |x| {:.3} |y| {:.3} |z| {:.3} m",
-                r[0], r[1], 100.0 * r[2] / r[1], 100.0 * r[3] / r[1], r[4], r[2] / r[4].max(1.0), r[5] / gl, r[6] / gl, r[7] / gl
-            );
-        }
-        for (g, d) in &drag {
-            println!(
-                "DRAG {g:55} joint-frames {:6} | follows {:.3} of the lifted foot's velocity | rms planted {:.2} m/s, lifted {:.2} m/s | corr {:.2}",
-                d[3],
-                d[0] / d[1],
-                (d[2] / d[3]).sqrt(),
-                (d[1] / d[3]).sqrt(),
-                d[0] / (d[1] * d[2]).sqrt()
-            );
-        }
-        for (g, v) in &groups {
-            let share =
-                |x: f64| 100.0 * v.iter().filter(|s| **s > x).count() as f64 / v.len() as f64;
-            println!(
-                "SLIP {g:55} frames {:6} | min(toe, ankle) speed > 0.5 m/s {:5.1} % | > 1 {:5.1} % | > 2 {:5.1} %",
-                v.len(),
-                share(0.5),
-                share(1.0),
-                share(2.0)
-            );
-        }
+        slip_report(&pd, slip_sim);
         return Ok(());
     }
     let mut cfg = experiment::default_recipe();
