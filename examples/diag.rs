@@ -62,8 +62,7 @@ fn viterbi_joint(p: [&[f64]; 2], times: &[f64], tau: f64, thr: f64, flight: f64)
     let mut back: Vec<[u8; 4]> = vec![[0, 1, 2, 3]];
     for i in 1..n {
         let dt = (times[i] - times[i - 1]).max(0.0);
-        let sw = (1.0 - (-dt / tau.max(1e-6)).exp()).clamp(1e-12, 0.5);
-        let (ls, lk) = (sw.ln(), (1.0 - sw).ln());
+        let (ls, lk) = footplant::smooth::transition_logs(dt, tau);
         let mut next = [f64::NEG_INFINITY; 4];
         let mut b = [0u8; 4];
         for s in 0..4 {
@@ -377,12 +376,14 @@ fn slip_setting() -> Option<(f64, f64, bool)> {
 }
 
 /// Real takes are dealt into two halves by subject (sorted subject names, alternating), so an effect can be
-/// calibrated on one half and scored on the other.
-fn real_half(pd: &experiment::ProtocolData, subject: &str) -> usize {
-    let mut subj: Vec<&str> = pd.real.iter().map(|e| e.subject.as_str()).collect();
-    subj.sort();
-    subj.dedup();
-    subj.iter().position(|s| *s == subject).unwrap_or(0) % 2
+/// calibrated on one half and scored on the other: subject -> half.
+fn real_halves(pd: &experiment::ProtocolData) -> std::collections::BTreeMap<String, usize> {
+    let subj: std::collections::BTreeSet<&str> =
+        pd.real.iter().map(|e| e.subject.as_str()).collect();
+    subj.into_iter()
+        .enumerate()
+        .map(|(i, s)| (s.to_string(), i % 2))
+        .collect()
 }
 
 /// What `FP_SLIP` gathers per group over the support frames (a foot labelled planted while the other foot's
@@ -501,6 +502,7 @@ fn slip_add(stats: &mut [&mut SlipStats], take: &footplant::take::Take, truth: &
 
 /// `FP_SLIP`: the support-frame measurements per source (CMU copies slipped as `FP_SLIP_SIM` says).
 fn slip_report(pd: &experiment::ProtocolData, slip_sim: Option<(f64, f64, bool)>) {
+    let halves = real_halves(pd);
     let mut groups: std::collections::BTreeMap<String, SlipStats> = Default::default();
     let mut add = |names: Vec<String>, take: &footplant::take::Take, truth: &eval::Truth| {
         for n in &names {
@@ -528,7 +530,7 @@ fn slip_report(pd: &experiment::ProtocolData, slip_sim: Option<(f64, f64, bool)>
         add(vec!["Bandai".into()], &et.take, &et.truth);
     }
     for et in &pd.real {
-        let h = real_half(pd, &et.subject);
+        let h = halves[&et.subject];
         let names = vec![format!("real {}", et.motion), format!("real half {h}")];
         add(names, &et.take, &et.truth);
     }
@@ -700,6 +702,7 @@ fn main() -> footplant::error::Result<()> {
     subjects.sort();
     subjects.dedup();
     let grid = settings();
+    let halves = real_halves(&pd);
     let fold_of = |s: &str| subjects.iter().position(|x| x == s).unwrap() % experiment::FOLDS;
     let decimated: Vec<usize> = std::env::var("FP_DECIMATE")
         .map(|v| v.split(':').map(|x| x.parse().unwrap()).collect())
@@ -863,7 +866,7 @@ fn main() -> footplant::error::Result<()> {
         for et in &pd.real {
             let mut one = [eval::Counts::default(); 2];
             score(&m, sm, &et.take, &et.truth, &mut one);
-            let half = format!("(half {})", real_half(&pd, &et.subject));
+            let half = format!("(half {})", halves[&et.subject]);
             for f in 0..2 {
                 r[f].add(&one[f]);
                 by_motion.entry(et.motion.clone()).or_default()[f].add(&one[f]);

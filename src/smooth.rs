@@ -78,6 +78,13 @@ impl Emission {
     }
 }
 
+/// The HMM's transition scores over a step of `dt` seconds: (log switch, log keep), where a switch has
+/// probability 1 - exp(-dt / switch_time_s), clamped to [1e-12, 0.5].
+pub fn transition_logs(dt: f64, switch_time_s: f64) -> (f64, f64) {
+    let sw = (1.0 - (-dt.max(0.0) / switch_time_s.max(1e-6)).exp()).clamp(1e-12, 0.5);
+    (sw.ln(), (1.0 - sw).ln())
+}
+
 pub fn viterbi(p: &[f64], times: &[f64], switch_time_s: f64) -> Vec<bool> {
     viterbi_at(p, times, switch_time_s, 0.5)
 }
@@ -90,15 +97,12 @@ pub fn viterbi_at(p: &[f64], times: &[f64], switch_time_s: f64, threshold: f64) 
     }
     let em = Emission::new(threshold);
     let emit = |v: f64, planted: bool| em.log(v, planted);
-    let tau = switch_time_s.max(1e-6);
     // score[s] = best log-probability of a path ending in state s; back[i][s] = previous state.
     let mut score = [emit(p[0], false), emit(p[0], true)];
     let mut back: Vec<[u8; 2]> = Vec::with_capacity(n);
     back.push([0, 1]);
     for i in 1..n {
-        let dt = (times[i] - times[i - 1]).max(0.0);
-        let sw = (1.0 - (-dt / tau).exp()).clamp(1e-12, 0.5);
-        let (ls, lk) = (sw.ln(), (1.0 - sw).ln());
+        let (ls, lk) = transition_logs(times[i] - times[i - 1], switch_time_s);
         let mut next = [0.0; 2];
         let mut b = [0u8; 2];
         for s in 0..2 {
