@@ -761,19 +761,44 @@ Its other knobs (`FP_CAP`, `FP_NU`, `FP_GAMMA`, `FP_INSAMPLE`, `FP_EDGES`, `FP_D
 \n\
 * **Without any sensor noise the 97 % target is not reached on CMU, by the rule or by the SVM.** Read through the Kinect skeleton at the clean clip's own 120 Hz, the definition agrees with itself on the mocap skeleton on only 96.99 % of CMU frame-feet: the simulated Kinect foot joint is a different point from the mocap toe (like the sensor's, it sits on the mid-foot, 70 % of the way from ankle to toe: `src/simulate.rs`), and a mid-foot point leaves and meets the floor at other moments than the toe. At 30 Hz it falls to 95.00 %: a 33 ms frame cannot tell when the 120 Hz speed crossed 0.5 m/s, and one transition per 16 frames of CMU (boxing, hops, side steps) makes that uncertainty a large share. The SVM trained on noise-free copies reaches 94.49 % (94.25 % on 120 Hz copies), a little under the rule; 97 % against labels carried over from 120 Hz mocap is above what either reaches with a perfect sensor.\n\
 * **Reading the definition at the sensor's frame times** (`FP_TRUTH30`: truth = the rule on the clean clip, its own joints, sampled at each copy's clock) takes the rate out: noise-free, the SVM reaches 96.41 % on CMU and 97.95 % on Bandai; with the calibrated noise 92.79 % on CMU (+0.76 against the carried-over truth) and 91.59 % on Bandai (+0.92). So the calibrated noise costs about 3.6 points on CMU and the sampling rate 1-2 (0.76 with the noise, 1.92 without). The protocol keeps the issue's definition (labels carried over from the clean clip); this row is for reading the tables, not a second score.\n\
-* **Which noise costs what** (`FP_NOISE_OFF=<effect>`, one effect of the calibrated simulator off at a time, every model retrained; measured with the recipe before nu 0.15 and the sink clamp, not rerun; t0.5 CMU / Bandai / real, against 91.50 / 88.75 / 97.84 with all on):\n\
+* **Which noise costs what** (`FP_NOISE_OFF=<effect> FP_ORACLE=1`, one effect of the calibrated simulator off at a time in training and scoring copies alike, every model retrained with the grid's cross-validation; rerun with the shipped recipe; CMU / Bandai / real, against the protocol's row, last):\n\
 \n\
-| effect off | reference rule: CMU | SVM t0.5 | SVM h0.15@0.45 |\n\
+| effect off | reference rule: CMU / Bandai | SVM t0.5 | SVM h0.15@0.45 |\n\
 |---|---|---|---|\n\
-| float (per-stance vertical bias, 1.1 cm std) | 92.88 | 92.12 / 87.34 / 97.70 | 91.94 / 88.89 / 98.03 |\n\
-| jumps (Kinect v1 foot-joint snaps) | 92.32 | 91.83 / 88.00 / 96.02 | 91.55 / 89.19 / 96.84 |\n\
-| states (inferred and lost runs, copy 0 of each clip and every Bandai copy) | 92.16 | 92.84 / 93.56 / 97.18 | 92.69 / 94.27 / 97.75 |\n\
-| wander (slow jitter, 3-4 mm) | 91.75 | 91.81 / 88.96 / 97.66 | 91.50 / 90.30 / 98.04 |\n\
-| scale (per-take and depth noise scale) | 91.28 | 91.55 / 89.32 / 97.73 | 91.23 / 90.41 / 98.00 |\n\
+| float (per-stance vertical bias, 1.1 cm std) | 92.88 / 84.35 | 92.52 / 88.14 / 97.65 | 92.42 / 89.40 / 97.97 |\n\
+| jumps (Kinect v1 foot-joint snaps) | 92.32 / 85.34 | 92.27 / 89.92 / 96.74 | 92.03 / 90.95 / 97.49 |\n\
+| states (inferred and lost runs, copy 0 of each clip and every Bandai copy) | 92.16 / 92.53 | 93.30 / 94.04 / 97.45 | 93.21 / 94.58 / 97.76 |\n\
+| wander (slow jitter, 3-4 mm) | 91.75 / 85.47 | 92.25 / 90.40 / 97.68 | 92.20 / 91.46 / 98.10 |\n\
+| scale (per-take and depth noise scale) | 91.28 / 84.91 | 92.13 / 89.60 / 97.37 | 92.12 / 91.18 / 98.20 |\n\
+| none (the calibrated simulator, the protocol) | 91.14 / 84.00 | 92.03 / 90.67 / 98.05 | 91.96 / 91.71 / 98.29 |\n\
 \n\
-* No single effect holds most of the CMU gap: each costs 0.05-1.34 points and all together 2.84 (t0.5, against that recipe's noise-free 94.34; with the shipped recipe all together cost 2.46, 94.49 against 92.03). Inferred-joint runs cost Bandai most (4.81 points): the protocol's one Bandai copy per clip is copy 0, the copy that simulates tracking states, where only one CMU copy in three does. Training without jumps costs the real takes 1.8 points and without states 0.7: the calibrated effects are what make the detector work on the real sensor, so none is dropped from training.\n\
+* No single effect holds most of the CMU gap: each costs the SVM 0.10-1.27 points on CMU (t0.5) and all together 2.46 (94.49 noise-free against 92.03). Inferred-joint runs cost Bandai most (3.37 points at t0.5, 2.87 with the shipped decision): the protocol's one Bandai copy per clip is copy 0, the copy that simulates tracking states, where only one CMU copy in three does. Every effect left out of training costs the real takes, at both decisions: jumps 1.31 / 0.80 points, scale 0.68 / 0.09, states 0.60 / 0.53, float 0.40 / 0.32, wander 0.37 / 0.19 (t0.5 / h0.15@0.45). Float, jumps, wander and scale left out cost Bandai as well (float 2.53 / 2.31). The calibrated effects are what make the detector work on the real sensor, so none is dropped from training. The reference-rule CMU column equals the one measured with the recipe before nu 0.15 and the sink clamp, as it should: it does not depend on the recipe.\n\
 * **Measured, not kept** (decision h0.15@0.45, CMU / Bandai / real against 91.14 / 90.09 / 97.99): *a rule-margin input* (how far the frame is inside the definition's 4 cm / 0.5 m/s box, for toe or ankle): 91.24 / 89.68 / 97.98, nothing gained. *Inferred-share inputs* (share of toe and ankle samples not tracked within +-0.133 s, from the take's tracking states): 91.35 / 91.02 / 97.93 (t0.5 91.67 / 89.98 / 97.50 against 91.50 / 88.75 / 97.84). They win back part of the simulated state cost but lose on the real takes, i.e. they fit the simulator's state model rather than the sensor's; features stay at v3.\n\n\
-**Decision threshold and HMM switch time** (measured with the training cap of 4,000, before the change above; all CMU = held-out subject folds; planted / not-planted recall in the harness output):\n\n\
+**Decision threshold and HMM switch time, rerun with the shipped recipe** (features v4, cap 12,000, the grid's cross-validation; one run scores the same models with every decision; real halves by subject as in the slip bullets above):\n\
+\n\
+```sh\n\
+GRID=\"t0.5,t0.45,t0.4,t0.35,h0.15@0.5,h0.15@0.45,h0.15@0.4,h0.1@0.4,h0.3@0.5,h0.3@0.4,h0.6@0.5\" cargo run --release --example diag\n\
+```\n\
+\n\
+| decision | CMU | Bandai | real | real half 0 / half 1 |\n\
+|---|---|---|---|---|\n\
+| t0.5 | 92.03 | 90.67 | 98.05 | 97.69 / 98.46 |\n\
+| t0.45 | 92.01 | 91.36 | 98.17 | 97.76 / 98.63 |\n\
+| t0.4 | 91.98 | 91.72 | 98.25 | 97.82 / 98.73 |\n\
+| t0.35 | 91.85 | 92.07 | 98.27 | 97.87 / 98.73 |\n\
+| h0.15@0.5 | 91.98 | 91.07 | 98.27 | 97.78 / 98.83 |\n\
+| **h0.15@0.45 (shipped)** | 91.96 | 91.71 | 98.29 | 97.80 / 98.83 |\n\
+| h0.15@0.4 | 91.84 | 92.23 | 98.38 | 97.91 / 98.90 |\n\
+| h0.1@0.4 | 91.90 | 92.22 | 98.34 | 97.91 / 98.83 |\n\
+| h0.3@0.5 | 91.79 | 90.89 | 98.33 | 97.85 / 98.88 |\n\
+| h0.3@0.4 | 91.73 | 92.16 | 98.47 | 98.00 / 99.00 |\n\
+| h0.6@0.5 | 91.62 | 90.77 | 98.22 | 97.85 / 98.63 |\n\
+\n\
+* The same trade as at cap 4,000 (below): a lower threshold raises Bandai and real Kinect and lowers CMU. No decision reaches 97 % on CMU or 99 % on the real takes; the best for the real takes, h0.3@0.4, is at 98.47 (130 errors of 8,519 pairs, where 99 % allows 85) and costs CMU 0.23 points against the shipped setting. Choosing it from this table would be choosing on the evaluation sets, so the decision stays h0.15@0.45.\n\
+* At the same threshold the HMM beats thresholding on Bandai and real Kinect and costs CMU little (0.5: CMU -0.05, Bandai +0.40, real +0.22; 0.4: -0.14 / +0.51 / +0.13). A 0.15 s switch time is better than 0.3 s on CMU and Bandai at both thresholds, and 0.6 s is now worse on all three sets.\n\
+\n\
+**Decision threshold and HMM switch time, as first measured** (with the training cap of 4,000, before the change above; all CMU = held-out subject folds; planted / not-planted recall in the harness output):\n\
+\n\
 | features | decision | CMU | Bandai | real |\n\
 |---|---|---|---|---|\n\
 | v2 (13 inputs) | t0.5 | 90.76 | 87.05 | 97.35 |\n\
