@@ -941,3 +941,24 @@ pub fn report(res: &Results, command: &str) -> String {
     );
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::ABLATIONS;
+
+    /// `footplant eval --report` writes ABLATIONS into docs/evaluation.md, but the harness's measurements are
+    /// written up by hand in both places between full evaluations; this keeps the committed report and the
+    /// text the next `eval` will write from drifting apart.
+    #[test]
+    fn committed_report_carries_the_ablations_text() {
+        let doc = include_str!("../docs/evaluation.md");
+        let start = doc
+            .find("## Measured ablations (issue 3)")
+            .expect("docs/evaluation.md has the ablations section");
+        let end = doc[start..]
+            .find("\nTraining: ")
+            .map(|i| start + i)
+            .expect("the ablations section ends before the training-time line");
+        assert_eq!(doc[start..end].trim_end(), ABLATIONS.trim_end());
+    }
+}
