@@ -587,10 +587,12 @@ def _window_median(v, lo, hi):
     return a + (b - a) * 0.5
 
 
-def features(times, pos, roles, normal, d, names=EXTENDED_V2, clamp=None):
+def features(times, pos, roles, normal, d, names=EXTENDED_V2, clamp=None, pooled=None, levels_out=None):
     """Per foot (left, right) an (n, len(names)) matrix of the named columns. Names of the v1 set (22 columns,
     `toe_height_min3`, `toe_speed_med5`) select v1's floor level as well; `clamp` (m, `sink_clamp`) bounds the
-    relative heights from below."""
+    relative heights from below. `pooled`, ([toe L, toe R], [ankle L, ankle R]) floor levels, replaces the
+    take's own when one of them lies within POOLED_LEVEL_MATCH_M of it (features.rs `compute_with`);
+    `levels_out`, a list, receives the levels used in that layout."""
     n = len(times)
     level_v1 = "toe_height_min3" in names or "toe_speed_med5" in names
     P = lambda role: pos[:, roles[role]]  # noqa: E731
@@ -622,8 +624,16 @@ def features(times, pos, roles, normal, d, names=EXTENDED_V2, clamp=None):
             m = m[np.isfinite(m)]
         return float(np.quantile(m, 0.05)) if len(m) else 0.0
 
-    toe_rel = [h - level(h) for h in toe_h]
-    ank_rel = [h - level(h) for h in ank_h]
+    toe_lv = [level(h) for h in toe_h]
+    ank_lv = [level(h) for h in ank_h]
+    if pooled is not None:
+        nearest = min(abs(a - b) for a, b in zip([*toe_lv, *ank_lv], [*pooled[0], *pooled[1]], strict=True))
+        if nearest <= POOLED_LEVEL_MATCH_M:
+            toe_lv, ank_lv = list(pooled[0]), list(pooled[1])
+    if levels_out is not None:
+        levels_out[:] = [toe_lv, ank_lv]
+    toe_rel = [h - lv for h, lv in zip(toe_h, toe_lv, strict=True)]
+    ank_rel = [h - lv for h, lv in zip(ank_h, ank_lv, strict=True)]
     if clamp is not None:
         toe_rel = [np.maximum(v, -clamp) for v in toe_rel]
         ank_rel = [np.maximum(v, -clamp) for v in ank_rel]
@@ -1078,6 +1088,8 @@ def gate_height(x, names):
 # faithfulness check would show it if one were.
 BREAK_M = 0.5
 BODY_SPEED_M_S = 4.0
+RIGID_JUMP_SPREAD_M = 0.5  # pipeline.rs
+POOLED_LEVEL_MATCH_M = 0.05  # features.rs
 REQUIRED_ROLES = (
     "left_hip",
     "right_hip",
@@ -1111,20 +1123,54 @@ def track_breaks(take):
 
 
 def stretch_offsets(take, breaks):
-    """The whole body's summed jump at each stretch's start (pipeline.rs stretch_offsets)."""
+    """The whole body's summed jump at each stretch's start, and per break whether the body moved as one
+    (pipeline.rs stretch_offsets): each joint's step (less its own motion when the frames are adjacent), the
+    per-axis median,
+    rigid when no joint lies more than RIGID_JUMP_SPREAD_M from it; otherwise the mean of the raw steps."""
     pos = take.positions[:, _break_joints(take)]
     present = np.isfinite(pos).all(axis=2)
     enough = present.sum(axis=1) >= 3
     acc = np.zeros(3)
-    out = [acc.copy()]
+    out, rigid = [acc.copy()], []
     for b in breaks:
         after = next((f for f in range(b, len(pos)) if enough[f]), None)
         before = next((f for f in range(b - 1, -1, -1) if enough[f]), None)
+        one = False
         if after is not None and before is not None:
             both = present[after] & present[before]
             if both.any():
-                acc = acc + (pos[after, both] - pos[before, both]).mean(axis=0)
+                raw = pos[after, both] - pos[before, both]
+                own = raw.copy()
+                dt0 = take.times[before] - take.times[before - 1] if before > 0 else 0.0
+                if dt0 > 0 and after == before + 1:
+                    seen = present[before - 1, both]
+                    v = pos[before, both] - pos[before - 1, both]
+                    gap = (take.times[after] - take.times[before]) / dt0
+                    own[seen] = raw[seen] - v[seen] * gap
+                jump = np.median(own, axis=0)
+                one = bool((np.linalg.norm(own - jump, axis=1) <= RIGID_JUMP_SPREAD_M).all())
+                acc = acc + (jump if one else raw.mean(axis=0))
+        rigid.append(one)
         out.append(acc.copy())
+    return out, rigid
+
+
+def pooled_levels(take, ranges, rigid, whole, model):
+    """Per stretch the floor levels of the stretches one body is followed through (pipeline.rs
+    pooled_levels): each group joined by rigid jumps read from the re-levelled take; None alone."""
+    s, filt, (normal, d) = whole
+    out, first = [], 0
+    for k in range(len(ranges)):
+        if k + 1 < len(ranges) and rigid[k]:
+            continue
+        lv = None
+        if k > first:
+            sa, sb = s.frame_to_sample[ranges[first][0]], s.frame_to_sample[ranges[k][1] - 1] + 1
+            lv = []
+            cols = with_gate_columns(model.names)
+            features(s.times[sa:sb], filt[sa:sb], take.roles, normal, d, cols, model.clamp, levels_out=lv)
+        out.extend([lv] * (k + 1 - first))
+        first = k + 1
     return out
 
 
@@ -1134,17 +1180,18 @@ def _sub_take(take, a, b, positions=None):
 
 
 def stretch_planes(take, ranges, offsets):
-    """One floor for every stretch: fitted on the re-levelled take, moved with each stretch."""
+    """One floor for every stretch: fitted on the re-levelled take, moved with each stretch (pipeline.rs
+    relevel, stretch_planes). Also returns the re-levelled take's samples, filtered joints and floor."""
     level = take.positions.copy()
     for (a, b), o in zip(ranges, offsets, strict=True):
         level[a:b] -= o  # NaN (missing) stays NaN
     s = make_samples(_sub_take(take, 0, len(take.times), level))
     filt = fill_missing(s.times, abf(s))
     normal, d = ground_plane(filt, take.roles)
-    return [(normal, d - float(normal @ o)) for o in offsets]
+    return [(normal, d - float(normal @ o)) for o in offsets], (s, filt, (normal, d))
 
 
-def detect_stretch(take, model, plane, stages):
+def detect_stretch(take, model, plane, stages, pooled=None):
     """Labels and probabilities per frame of one stretch (or a take without breaks); stage seconds added."""
     t = [time.perf_counter()]
     s = make_samples(take)
@@ -1154,7 +1201,7 @@ def detect_stretch(take, model, plane, stages):
     normal, d = ground_plane(filt, take.roles) if plane is None else plane
     t.append(time.perf_counter())
     k = len(model.names)
-    f = features(s.times, filt, take.roles, normal, d, with_gate_columns(model.names), model.clamp)
+    f = features(s.times, filt, take.roles, normal, d, with_gate_columns(model.names), model.clamp, pooled)
     t.append(time.perf_counter())
     n = len(s.times)
     h = model.decision(np.vstack([x[:, :k] for x in f]))
@@ -1194,13 +1241,16 @@ def detect(path, model, out_path, stages=None):
     if breaks:
         t1 = time.perf_counter()
         ranges = list(zip([0, *breaks], [*breaks, nf], strict=True))
-        planes = stretch_planes(take, ranges, stretch_offsets(take, breaks))
+        offsets, rigid = stretch_offsets(take, breaks)
+        planes, whole = stretch_planes(take, ranges, offsets)
+        pooled = pooled_levels(take, ranges, rigid, whole, model)
         st["ground"] = time.perf_counter() - t1
     else:
-        ranges, planes = [(0, nf)], [None]
+        ranges, planes, pooled = [(0, nf)], [None], [None]
     labels, probs, n = [[], []], [[], []], 0
-    for (a, b), plane in zip(ranges, planes, strict=True):
-        lab, pr, m = detect_stretch(take if len(ranges) == 1 else _sub_take(take, a, b), model, plane, st)
+    for (a, b), plane, lv in zip(ranges, planes, pooled, strict=True):
+        sub = take if len(ranges) == 1 else _sub_take(take, a, b)
+        lab, pr, m = detect_stretch(sub, model, plane, st, lv)
         n += m
         for foot in range(2):
             labels[foot].append(lab[foot])

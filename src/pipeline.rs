@@ -7,9 +7,10 @@
 //! it here rather than inside each stage keeps the filter, the speeds, the floor fit, the per-joint floor
 //! levels, the decoder and the segment clean-up free of break logic (they never see a frame of another
 //! stretch, so none can reach across), and leaves them untouched for the clean takes, which have one stretch
-//! and run exactly the code they always ran. Each stretch gets its own floor plane: a re-centred sensor moves
-//! the floor with the body, and a stretch of at least 1 s (shorter ones are masked while reading) holds
-//! enough stance frames to fit one.
+//! and run exactly the code they always ran. Each stretch gets its own floor plane, the floor fitted once on
+//! the take with every stretch moved back by its jump and moved with each stretch (`stretch_planes`): a
+//! re-centred sensor moves the floor with the body. What the stretches of one body share across a rigid jump
+//! is measured there too and handed in: their per-joint floor levels (`pooled_levels`).
 
 use crate::detect::classify::{self, Method};
 use crate::detect::segments::{self, SegmentSettings, Span};
@@ -37,14 +38,25 @@ pub struct Analysis {
 }
 
 pub fn analyse(take: &Take, filter: &FilterSettings) -> Result<Analysis> {
+    analyse_with(take, filter, None)
+}
+
+/// [`analyse`], with the foot joints' floor levels taken from `pooled` where they fit the take
+/// ([`features::compute_with`]).
+fn analyse_with(
+    take: &Take,
+    filter: &FilterSettings,
+    pooled: Option<&features::FloorLevels>,
+) -> Result<Analysis> {
     let (samples, filtered, filled, ground) = prepare(take, filter)?;
-    let features = features::compute(
+    let features = features::compute_with(
         FeatureSet::All,
         &samples.times,
         &filtered,
         samples.n_joints,
         &take.roles,
         &ground.plane,
+        pooled,
     );
     Ok(Analysis {
         samples,
@@ -242,17 +254,66 @@ fn support_decisions(
 /// Detect on a take: on each stretch between its track breaks (module docs), stitched back together.
 pub fn detect(take: &Take, model: &Model, opts: &DetectOptions) -> Result<Detection> {
     if take.glitches.breaks.is_empty() {
-        return detect_stretch(take, model, opts);
+        return detect_stretch(take, model, opts, None);
     }
     let mut filter = model.filter;
     if let Some(k) = opts.filter {
         filter.kind = k;
     }
-    let parts = stretch_takes(take, &filter)?
+    let whole = relevel(take, &filter)?;
+    let stretches = cut_stretches(take, &whole);
+    let pooled = pooled_levels(take, &whole, &stretches);
+    let parts = stretches
         .into_iter()
-        .map(|(r, sub)| detect_stretch(&sub, model, opts).map(|d| (r, d)))
+        .zip(&pooled)
+        .map(|((r, sub), lv)| detect_stretch(&sub, model, opts, lv.as_ref()).map(|d| (r, d)))
         .collect::<Result<Vec<_>>>()?;
     Ok(stitch(take, parts))
+}
+
+/// Per stretch, the floor levels of the foot joints measured on every stretch the same body is followed
+/// through: stretches joined by rigid jumps ([`stretch_offsets`]), read from the re-levelled take
+/// ([`relevel`], `None` for a stretch alone, and with a floor from the file, where no stretch is moved).
+/// Measured per stretch, a stretch of 1-2 s may hold no stance of a foot, and its 5th-percentile level then
+/// reads a lifted foot as down (or the other way round); over the whole body's frames it is the level the take
+/// would have had without the break. A stretch none of whose own levels is near them keeps its own
+/// ([`features::POOLED_LEVEL_MATCH_M`]). Measured with a 2 m jump injected at mid-take into each of the 150
+/// real Kinect takes (tests/glitches.rs): docs/reliability.md.
+fn pooled_levels(
+    take: &Take,
+    whole: &Relevelled,
+    stretches: &[(std::ops::Range<usize>, Take)],
+) -> Vec<Option<features::FloorLevels>> {
+    let mut out = Vec::with_capacity(stretches.len());
+    let nj = take.n_joints();
+    let mut first = 0;
+    for k in 0..stretches.len() {
+        if k + 1 < stretches.len() && whole.rigid[k] {
+            continue;
+        }
+        // Stretches first..=k are one body. Heights in the re-levelled take's floor are each stretch's heights
+        // in its own (d_k = d - n.o_k), so its levels are theirs.
+        let levels = match &whole.filtered {
+            Some((samples, filtered)) if k > first => {
+                let (a, b) = (stretches[first].0.start, stretches[k].0.end);
+                let (sa, sb) = (
+                    samples.frame_to_sample[a],
+                    samples.frame_to_sample[b - 1] + 1,
+                );
+                Some(features::floor_levels(
+                    &samples.times[sa..sb],
+                    &filtered[sa * nj..sb * nj],
+                    nj,
+                    &take.roles,
+                    &whole.plane,
+                ))
+            }
+            _ => None,
+        };
+        out.extend(std::iter::repeat_n(levels, k + 1 - first));
+        first = k + 1;
+    }
+    out
 }
 
 /// Each stretch between `take`'s track breaks as a take of its own, carrying its floor
@@ -261,9 +322,13 @@ pub fn stretch_takes(
     take: &Take,
     filter: &FilterSettings,
 ) -> Result<Vec<(std::ops::Range<usize>, Take)>> {
-    let planes = stretch_planes(take, filter)?;
-    Ok(take
-        .glitches
+    Ok(cut_stretches(take, &relevel(take, filter)?))
+}
+
+/// [`stretch_takes`] from the re-levelled take.
+fn cut_stretches(take: &Take, whole: &Relevelled) -> Vec<(std::ops::Range<usize>, Take)> {
+    let planes = stretch_planes(take, whole);
+    take.glitches
         .stretches(take.n_frames())
         .into_iter()
         .zip(planes)
@@ -272,12 +337,20 @@ pub fn stretch_takes(
             sub.floor = Some(plane);
             (r, sub)
         })
-        .collect())
+        .collect()
 }
 
-/// How far the whole body moved at each stretch's start, summed from the take's start: the mean over the
-/// detection joints of the step across each break (from the last frame before it with them present).
-fn stretch_offsets(take: &Take) -> Vec<Vec3> {
+/// How far the whole body moved at each stretch's start, summed from the take's start, and per break whether
+/// the body moved as one there (a rigid jump). The step across a break is measured per detection joint from
+/// the last frame before it with them present to the first after, less, when those frames are adjacent, the
+/// joint's own motion (its velocity over the frame before); the jump is the per-axis median over the joints.
+/// A plain mean of the raw steps carried a walker's stride and a kicking leg's swing into the jump: on a
+/// Kinder-Gator kick it put the re-levelled floor 5 cm off. Across masked frames the velocity is not
+/// extrapolated: UCalgary sub5 Run6's last frame before its masked glitch already rises 7 cm, and four frames
+/// of that put the jump 0.29 m too low and its second stretch's floor where no foot was. The body moved as one when no joint's step lies more than
+/// [`RIGID_JUMP_SPREAD_M`] from that median; bone lengths cannot tell (Kinect's legs of one body differ up
+/// to 2x between the 10 frames either side of an injected jump, in jumps and lunges).
+fn stretch_offsets(take: &Take) -> (Vec<Vec3>, Vec<bool>) {
     let nj = take.n_joints();
     let used: Vec<usize> = Role::REQUIRED
         .iter()
@@ -285,67 +358,144 @@ fn stretch_offsets(take: &Take) -> Vec<Vec3> {
         .filter_map(|r| take.joint(*r))
         .collect();
     let present = |f: usize, j: usize| crate::geom::is_present(take.positions[f * nj + j]);
+    let pos = |f: usize, j: usize| take.positions[f * nj + j];
     let mut acc = [0.0; 3];
     let mut out = vec![acc];
+    let mut rigid = Vec::with_capacity(take.glitches.breaks.len());
     for b in &take.glitches.breaks {
         let after = (b.frame..take.n_frames())
             .find(|&f| used.iter().filter(|&&j| present(f, j)).count() >= 3);
         let before = (0..b.frame)
             .rev()
             .find(|&f| used.iter().filter(|&&j| present(f, j)).count() >= 3);
+        let mut moved_as_one = false;
         if let (Some(a), Some(p), crate::take::BreakKind::Jump { .. }) = (after, before, &b.kind) {
-            let steps: Vec<Vec3> = used
+            let joints: Vec<usize> = used
                 .iter()
-                .filter(|&&j| present(a, j) && present(p, j))
-                .map(|&j| crate::geom::sub(take.positions[a * nj + j], take.positions[p * nj + j]))
+                .copied()
+                .filter(|&j| present(a, j) && present(p, j))
                 .collect();
-            if !steps.is_empty() {
-                let n = steps.len() as f64;
+            let raw: Vec<Vec3> = joints
+                .iter()
+                .map(|&j| crate::geom::sub(pos(a, j), pos(p, j)))
+                .collect();
+            let own: Vec<Vec3> = joints
+                .iter()
+                .zip(&raw)
+                .map(|(&j, &step)| {
+                    let dt0 = if p > 0 {
+                        take.times[p] - take.times[p - 1]
+                    } else {
+                        0.0
+                    };
+                    if dt0 > 0.0 && a == p + 1 && present(p - 1, j) {
+                        let v = crate::geom::sub(pos(p, j), pos(p - 1, j));
+                        let gap = (take.times[a] - take.times[p]) / dt0;
+                        crate::geom::sub(step, crate::geom::scale(v, gap))
+                    } else {
+                        step
+                    }
+                })
+                .collect();
+            if !joints.is_empty() {
+                let jump = [0, 1, 2].map(|k| {
+                    let mut v: Vec<f64> = own.iter().map(|s| s[k]).collect();
+                    crate::geom::median(&mut v).unwrap_or(0.0)
+                });
+                moved_as_one = own
+                    .iter()
+                    .all(|s| crate::geom::dist(*s, jump) <= RIGID_JUMP_SPREAD_M);
+                // Where the body did not move as one there is no one jump to measure, and the mean of the
+                // raw steps, the estimate before the rigid test, stays: the floor and the real-Kinect truth
+                // of the genuine body switches do not move (UTKinect s03_e01's truth lost 59 of its 410
+                // unambiguous pairs with the median).
+                let n = joints.len() as f64;
+                let mean = [0, 1, 2].map(|k| raw.iter().map(|s| s[k]).sum::<f64>() / n);
+                let step = if moved_as_one { jump } else { mean };
                 for k in 0..3 {
-                    acc[k] += steps.iter().map(|s| s[k]).sum::<f64>() / n;
+                    acc[k] += step[k];
                 }
             }
         }
+        rigid.push(moved_as_one);
         out.push(acc);
     }
-    out
+    (out, rigid)
 }
 
-/// The floor plane of each stretch. Measured once, on the whole take with every stretch moved back by its
-/// jump (re-levelled), then moved with each stretch: a stretch of 1-2 s alone covers too little floor to fit
-/// a tilt (the fit then leans on the skeleton's up direction, and heights drift along the walk), and the robust
-/// fit still down-weights a stretch whose floor differs. A floor from the file is used as it is. Measured on
-/// the 150 real Kinect takes with a 2 m jump at mid-take (tests/glitches.rs): per-stretch fits kept 96.31 % of
-/// the labels away from the jump, worst take 67 %; the re-levelled fit keeps the numbers in docs/reliability.md.
-fn stretch_planes(take: &Take, filter: &FilterSettings) -> Result<Vec<crate::take::Plane>> {
-    let offsets = stretch_offsets(take);
-    let ranges = take.glitches.stretches(take.n_frames());
-    let plane = match take.floor {
-        Some(p) => p,
-        None => {
-            let nj = take.n_joints();
-            let mut level = take.frames(0..take.n_frames());
-            for (r, o) in ranges.iter().zip(&offsets) {
-                for p in &mut level.positions[r.start * nj..r.end * nj] {
-                    if crate::geom::is_present(*p) {
-                        *p = crate::geom::sub(*p, *o);
-                    }
-                }
+/// How far one joint's step across a track break may lie from the body's (m) for the body to have moved as
+/// one ([`stretch_offsets`]). With a 2 m jump injected at mid-take into the 150 real Kinect takes, the
+/// farthest joint lay at most 0.31 m off (a Kinect v2 walk; a kick's swinging foot 0.23 m). The genuine
+/// breaks: UTKinect s03_e01's switch to another body 0.56 m, UCalgary sub5 Run3's 1.06 m; sub5 Run6's 0.29 m
+/// passes (the same walker, the sensor re-centred), and its second stretch, whose every floor level lies
+/// 0.10-0.14 m from the pooled ones, keeps its own ([`features::POOLED_LEVEL_MATCH_M`]).
+const RIGID_JUMP_SPREAD_M: f64 = 0.5;
+
+/// A take with track breaks, measured once as one: each stretch's jump ([`stretch_offsets`]), the breaks the
+/// body moved as one across, and, without a floor from the file, the whole take with every stretch moved back
+/// by its jump (re-levelled), filtered and filled, with the floor fitted on it.
+struct Relevelled {
+    offsets: Vec<Vec3>,
+    rigid: Vec<bool>,
+    /// The re-levelled take's floor (stretch 0's), or the file's.
+    plane: crate::take::Plane,
+    /// The re-levelled take's samples and filtered, filled joints; `None` with a floor from the file.
+    filtered: Option<(Samples, Vec<Vec3>)>,
+}
+
+fn relevel(take: &Take, filter: &FilterSettings) -> Result<Relevelled> {
+    let (offsets, rigid) = stretch_offsets(take);
+    if let Some(plane) = take.floor {
+        return Ok(Relevelled {
+            offsets,
+            rigid,
+            plane,
+            filtered: None,
+        });
+    }
+    let nj = take.n_joints();
+    let mut level = take.frames(0..take.n_frames());
+    for (r, o) in take
+        .glitches
+        .stretches(take.n_frames())
+        .iter()
+        .zip(&offsets)
+    {
+        for p in &mut level.positions[r.start * nj..r.end * nj] {
+            if crate::geom::is_present(*p) {
+                *p = crate::geom::sub(*p, *o);
             }
-            prepare(&level, filter)?.3.plane
         }
-    };
+    }
+    let (samples, filtered, _, ground) = prepare(&level, filter)?;
+    Ok(Relevelled {
+        offsets,
+        rigid,
+        plane: ground.plane,
+        filtered: Some((samples, filtered)),
+    })
+}
+
+/// The floor plane of each stretch. Measured once, on the re-levelled take ([`relevel`]), then moved with each
+/// stretch: a stretch of 1-2 s alone covers too little floor to fit a tilt (the fit then leans on the
+/// skeleton's up direction, and heights drift along the walk), and the robust fit still down-weights a stretch
+/// whose floor differs. A floor from the file is used as it is. Measured on the 150 real Kinect takes with a
+/// 2 m jump at mid-take (tests/glitches.rs): per-stretch fits kept 96.31 % of the labels away from the jump,
+/// worst take 67 %; the re-levelled fit keeps the numbers in docs/reliability.md.
+fn stretch_planes(take: &Take, whole: &Relevelled) -> Vec<crate::take::Plane> {
+    let plane = whole.plane;
     if take.floor.is_some() {
-        return Ok(vec![plane; ranges.len()]);
+        return vec![plane; whole.offsets.len()];
     }
     // Heights in stretch k: n.(p - o_k) + d, so d_k = d - n.o_k.
-    Ok(offsets
+    whole
+        .offsets
         .iter()
         .map(|o| crate::take::Plane {
             normal: plane.normal,
             d: plane.d - crate::geom::dot(plane.normal, *o),
         })
-        .collect())
+        .collect()
 }
 
 /// One detection from the detections of consecutive stretches: rows in order, segments per stretch (a plant
@@ -375,6 +525,7 @@ fn stitch(take: &Take, parts: Vec<(std::ops::Range<usize>, Detection)>) -> Detec
         n: 0,
         k: a0.features.k,
         leg_m: a0.features.leg_m,
+        levels: a0.features.levels,
         feet: [Vec::new(), Vec::new()],
     };
     let mut stretches = Vec::new();
@@ -527,7 +678,12 @@ pub fn lock(
 }
 
 /// Detect on one stretch (or a whole take without breaks).
-fn detect_stretch(take: &Take, model: &Model, opts: &DetectOptions) -> Result<Detection> {
+fn detect_stretch(
+    take: &Take,
+    model: &Model,
+    opts: &DetectOptions,
+    pooled: Option<&features::FloorLevels>,
+) -> Result<Detection> {
     let method = opts.method.unwrap_or(model.default_method);
     let mut filter = model.filter;
     if let Some(k) = opts.filter {
@@ -557,7 +713,7 @@ fn detect_stretch(take: &Take, model: &Model, opts: &DetectOptions) -> Result<De
     if let Some(s) = opts.support {
         smoothing.support = s;
     }
-    let analysis = analyse(take, &filter)?;
+    let analysis = analyse_with(take, &filter, pooled)?;
     let mut scores = sample_scores(method, model, &analysis.features, &analysis.samples.times)?;
     if let (Some(gate), Method::Svm | Method::Knn) = (model.height_gate_m, method) {
         for (foot, sc) in scores.iter_mut().enumerate() {
@@ -656,4 +812,99 @@ pub fn gait_events(det: &Detection, times: &[f64]) -> Vec<GaitEvent> {
     }
     out.sort_by(|a, b| a.frame.cmp(&b.frame).then(a.foot.cmp(b.foot)));
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::take::{Break, BreakKind};
+
+    fn sample() -> Take {
+        let p =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/sample/cmu_02_01_walk.bvh");
+        crate::take::read(&p, &Default::default()).unwrap()
+    }
+
+    /// The sample with every joint from mid-take on moved by `f(frame, joint position, pelvis position)`,
+    /// and a track break there.
+    fn with_break(f: impl Fn(Vec3, Vec3) -> Vec3) -> Take {
+        let mut t = sample();
+        let (nf, nj) = (t.n_frames(), t.n_joints());
+        let pelvis = t.joint(Role::Pelvis).unwrap();
+        for fr in nf / 2..nf {
+            let c = t.positions[fr * nj + pelvis];
+            for j in 0..nj {
+                t.positions[fr * nj + j] = f(t.positions[fr * nj + j], c);
+            }
+        }
+        t.glitches.breaks = vec![Break {
+            frame: nf / 2,
+            kind: BreakKind::Jump { metres: 2.0 },
+        }];
+        t
+    }
+
+    #[test]
+    fn a_rigid_jump_is_undone_and_lends_each_stretch_the_whole_bodys_floor_levels() {
+        let clean = analyse(&sample(), &FilterSettings::default()).unwrap();
+        let t = with_break(|p, _| [p[0] + 2.0, p[1], p[2]]);
+        let (offsets, rigid) = stretch_offsets(&t);
+        assert_eq!(rigid, vec![true]);
+        // The jump less the walker's own motion over one frame: within 1 cm of the 2 m put in.
+        let o = offsets[1];
+        assert!(
+            (o[0] - 2.0).abs() < 0.01 && o[1].abs() < 0.01 && o[2].abs() < 0.01,
+            "{o:?}"
+        );
+        let filter = FilterSettings::default();
+        let whole = relevel(&t, &filter).unwrap();
+        let pooled = pooled_levels(&t, &whole, &cut_stretches(&t, &whole));
+        assert_eq!(pooled.len(), 2);
+        let c = clean.features.levels;
+        for lv in &pooled {
+            let lv = lv.expect("one body: pooled");
+            for k in 0..2 {
+                // The take's own levels, up to the 1 cm jump estimate and the filter's edge at the break.
+                assert!((lv.toe[k] - c.toe[k]).abs() < 0.001, "{lv:?} vs {c:?}");
+                assert!((lv.ankle[k] - c.ankle[k]).abs() < 0.001, "{lv:?} vs {c:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_switch_to_another_body_keeps_each_stretchs_own_levels_and_the_mean_step() {
+        // Another body from mid-take on, 2 m away: 1.6x the size (a child's take followed by an adult's) and
+        // turned 180 degrees about the vertical through its pelvis. One joint lies 0.54 m off the median step,
+        // past RIGID_JUMP_SPREAD_M, so there is no one jump. (1.2x and turned lies 0.44 m off and passes as one
+        // body: the floor-level check of features::POOLED_LEVEL_MATCH_M is the guard there.)
+        let t = with_break(|p, c| {
+            let d = [p[0] - c[0], p[1] - c[1], p[2] - c[2]];
+            [
+                c[0] - 1.6 * d[0] + 2.0,
+                c[1] + 1.6 * d[1],
+                c[2] - 1.6 * d[2],
+            ]
+        });
+        let (offsets, rigid) = stretch_offsets(&t);
+        assert_eq!(rigid, vec![false]);
+        let nj = t.n_joints();
+        let (a, p) = (t.n_frames() / 2, t.n_frames() / 2 - 1);
+        let used: Vec<usize> = Role::REQUIRED
+            .iter()
+            .chain([Role::Pelvis].iter())
+            .filter_map(|r| t.joint(*r))
+            .collect();
+        let mean_x = used
+            .iter()
+            .map(|&j| t.positions[a * nj + j][0] - t.positions[p * nj + j][0])
+            .sum::<f64>()
+            / used.len() as f64;
+        assert!((offsets[1][0] - mean_x).abs() < 1e-12);
+        let filter = FilterSettings::default();
+        let whole = relevel(&t, &filter).unwrap();
+        assert_eq!(
+            pooled_levels(&t, &whole, &cut_stretches(&t, &whole)),
+            vec![None, None]
+        );
+    }
 }

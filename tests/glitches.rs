@@ -320,14 +320,16 @@ fn check_kind(g: Glitch, takes: &[PathBuf]) {
     // short or sparse takes). With the per-foot HMM the measured worst were 74.3 % (jump) and 89.2 % (zeros);
     // with the pair decoder of issue 17 (the default model's smoothing since), whose flight evidence reads the
     // pelvis's vertical motion, they are 94.96 % (scrambled, a kick), 66.67 % (jump) and 63.76 % (zeros), both
-    // on a child's jumping take where the glitch moves the decoder's flight context. The floors asserted here
-    // are those measured worst with a margin, so a regression still fails; the per-take target is not met.
+    // on a child's jumping take where the glitch moves the decoder's flight context. Since the stretches of one
+    // body share their floor levels (pipeline::pooled_levels) the jump keeps 98.77 %, worst 73.23 %, 9 takes
+    // under 95 % (docs/reliability.md). The floors asserted here are those measured worst with a margin, so a
+    // regression still fails; the per-take target is not met.
     assert!(
         same as f64 >= 0.95 * all as f64,
         "{g:?}: labels away from the glitch equal on {same} of {all} frame-feet"
     );
     let floor = match g {
-        Glitch::Jump => 0.62,
+        Glitch::Jump => 0.70,
         Glitch::Zeros => 0.60,
         _ => 0.93,
     };
@@ -409,4 +411,66 @@ fn semicolon_and_tab_copies_of_real_takes_detect_byte_identically() {
             );
         }
     }
+}
+
+#[test]
+fn a_rigid_jump_keeps_the_whole_takes_floor_levels() {
+    // Issue 18 / pipeline::pooled_levels: the stretches of one body moved by a jump are measured against the
+    // floor levels of all its frames, the levels the take has without the jump (a switch to another body:
+    // the unit tests in src/pipeline.rs). Runs on the bundled sample, so it never skips.
+    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/sample/cmu_02_01_walk.bvh");
+    let t = read(&sample);
+    let dir = tempfile::tempdir().unwrap();
+    let model = footplant::model::Model::embedded_without_knn().unwrap();
+    let run = |name: &str, csv: String| {
+        let p = write(dir.path(), name, csv);
+        let take = read(&p);
+        let d = footplant::pipeline::detect(&take, &model, &Default::default()).unwrap();
+        (take, d)
+    };
+    let (_, clean) = run("clean.csv", glitched_csv(&t, Glitch::Clean));
+    let (jt, jump) = run("jump.csv", glitched_csv(&t, Glitch::Jump));
+    assert_eq!(jt.glitches.breaks.len(), 1, "{:?}", jt.glitches);
+    let (c, j) = (
+        clean.analysis.features.levels,
+        jump.analysis.features.levels,
+    );
+    let gap = |a: footplant::signal::features::FloorLevels,
+               b: footplant::signal::features::FloorLevels| {
+        (0..2)
+            .map(|k| {
+                (a.toe[k] - b.toe[k])
+                    .abs()
+                    .max((a.ankle[k] - b.ankle[k]).abs())
+            })
+            .fold(0.0, f64::max)
+    };
+    // The stitched detection carries its longest stretch's levels (the first half's, on a tie). Pooled, they
+    // are within 0.16 mm of the clean take's (the jump is measured from one frame's steps); the first half's
+    // own differ by up to 0.95 mm.
+    eprintln!(
+        "levels: clean {c:?}, jump {j:?}, gap {:.2} mm",
+        1000.0 * gap(c, j)
+    );
+    assert!(gap(c, j) < 0.0003, "{c:?} vs {j:?}");
+    let labels_equal = |a: &footplant::pipeline::Detection, b: &footplant::pipeline::Detection| {
+        let nf = a.labels[0].len();
+        let mid = nf / 2;
+        let keep = |f: usize| f + 10 < mid || f > mid + 10;
+        let n = (0..nf).filter(|&f| keep(f)).count() * 2;
+        let same: usize = (0..nf)
+            .filter(|&f| keep(f))
+            .map(|f| {
+                usize::from(a.labels[0][f] == b.labels[0][f])
+                    + usize::from(a.labels[1][f] == b.labels[1][f])
+            })
+            .sum();
+        same as f64 / n as f64
+    };
+    let kept = labels_equal(&clean, &jump);
+    eprintln!(
+        "sample with a 2 m jump: {:.2} % of the labels away from it kept",
+        100.0 * kept
+    );
+    assert!(kept >= 0.95, "{kept}");
 }

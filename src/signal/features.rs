@@ -160,9 +160,43 @@ pub struct Features {
     pub k: usize,
     /// The take's leg length (hip-knee-ankle, median; metres) that scale-free features divide by.
     pub leg_m: f64,
+    /// The floor levels the relative heights were measured from.
+    pub levels: FloorLevels,
     /// [left, right]
     pub feet: [Vec<f64>; 2],
 }
+
+/// Each foot joint's floor level (metres above the floor plane, [left, right]): what `toe_height_rel` and
+/// `ankle_height_rel` subtract.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FloorLevels {
+    pub toe: [f64; 2],
+    pub ankle: [f64; 2],
+}
+
+impl FloorLevels {
+    /// The smallest distance between a joint's level here and in `other` (m).
+    pub fn nearest(&self, other: &FloorLevels) -> f64 {
+        (0..2)
+            .flat_map(|k| {
+                [
+                    (self.toe[k] - other.toe[k]).abs(),
+                    (self.ankle[k] - other.ankle[k]).abs(),
+                ]
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// How near one of a take's own floor levels must lie to the levels given to [`compute_with`] for those to be
+/// used instead, all four (m). A stretch between track breaks is measured against the levels of the whole body
+/// it belongs to (`pipeline::pooled_levels`). Of one body, one foot may be lifted through a whole 1-2 s
+/// stretch and read a level far up, which the pooled levels put right; the other foot still stands, and its
+/// level matches. When no joint's matches, the floor did not move with the body at the break, and the stretch
+/// keeps its own: UCalgary sub5 Run6's second stretch, the same walker after a re-centred sensor, sits
+/// 0.10-0.14 m off on every joint; with the 2 m jumps tests/glitches.rs injects into the 150 real Kinect takes
+/// the nearest lies at most 0.033 m off. Measured against other values: docs/reliability.md.
+pub const POOLED_LEVEL_MATCH_M: f64 = 0.05;
 
 impl Features {
     pub fn row(&self, foot: usize, i: usize) -> &[f64] {
@@ -240,6 +274,51 @@ fn windows(times: &[f64], half: f64) -> Vec<(usize, usize)> {
         .collect()
 }
 
+/// A joint's floor level: the 5th percentile of its height after a running median over +-0.067 s (`w067`, the
+/// sample windows of [`windows`]). Without the median, single-frame downward jitter and Kinect's foot-joint
+/// snaps set the level, and every height of a noisy take reads a few centimetres too high (measured in
+/// docs/evaluation.md).
+fn floor_level(v: &[f64], w067: &[(usize, usize)], buf: &mut Vec<f64>) -> f64 {
+    let mut m: Vec<f64> = (0..v.len())
+        .map(|i| {
+            buf.clear();
+            buf.extend_from_slice(&v[w067[i].0..w067[i].1]);
+            geom::median(buf).unwrap_or(v[i])
+        })
+        .collect();
+    geom::quantile(&mut m, 0.05).unwrap_or(0.0)
+}
+
+/// The foot joints' own floor levels, as [`compute`] measures them, without the features (inputs as there).
+pub fn floor_levels(
+    times: &[f64],
+    positions: &[Vec3],
+    n_joints: usize,
+    roles: &RoleMap,
+    plane: &Plane,
+) -> FloorLevels {
+    let n = times.len();
+    let w067 = windows(times, 0.067);
+    let mut buf = Vec::new();
+    let mut level = |j: Option<usize>| {
+        let j = j.unwrap_or(0);
+        let h: Vec<f64> = (0..n)
+            .map(|i| plane.height(positions[i * n_joints + j]))
+            .collect();
+        floor_level(&h, &w067, &mut buf)
+    };
+    FloorLevels {
+        toe: [
+            level(roles.get(Role::LeftToe)),
+            level(roles.get(Role::RightToe)),
+        ],
+        ankle: [
+            level(roles.get(Role::LeftAnkle)),
+            level(roles.get(Role::RightAnkle)),
+        ],
+    }
+}
+
 /// Compute features. `positions` are sample-major with missing values already filled (see
 /// `sampling::fill_missing`); `times` strictly increasing.
 pub fn compute(
@@ -249,6 +328,20 @@ pub fn compute(
     n_joints: usize,
     roles: &RoleMap,
     plane: &Plane,
+) -> Features {
+    compute_with(set, times, positions, n_joints, roles, plane, None)
+}
+
+/// [`compute`], with the foot joints' floor levels taken from `pooled` when one of the take's own lies within
+/// [`POOLED_LEVEL_MATCH_M`] of it.
+pub fn compute_with(
+    set: FeatureSet,
+    times: &[f64],
+    positions: &[Vec3],
+    n_joints: usize,
+    roles: &RoleMap,
+    plane: &Plane,
+    pooled: Option<&FloorLevels>,
 ) -> Features {
     let n = times.len();
     let get = |r: Role| roles.get(r).unwrap_or(0);
@@ -290,9 +383,6 @@ pub fn compute(
         .iter()
         .map(|f| (0..n).map(|i| plane.height(p(i, f.ankle))).collect())
         .collect();
-    // A joint's floor level: the 5th percentile of its height after a running median over +-0.067 s. Without
-    // the median, single-frame downward jitter and Kinect's foot-joint snaps set the level, and every height of
-    // a noisy take reads a few centimetres too high (measured in docs/evaluation.md).
     // Samples within +-0.067 s and +-0.1 s of each one (inclusive, 1e-9 s slack), as index ranges: the
     // bounds only move forward with i (times increase), so two pointers find them for the whole take in one
     // pass, where a binary search per sample and window was a tenth of the features' time.
@@ -301,30 +391,21 @@ pub fn compute(
     let w133 = windows(times, 0.133);
     let w200 = windows(times, 0.2);
     let mut buf: Vec<f64> = Vec::new();
-    let mut level = |v: &Vec<f64>| {
-        let mut m: Vec<f64> = (0..v.len())
-            .map(|i| {
-                buf.clear();
-                buf.extend_from_slice(&v[w067[i].0..w067[i].1]);
-                geom::median(&mut buf).unwrap_or(v[i])
-            })
-            .collect();
-        geom::quantile(&mut m, 0.05).unwrap_or(0.0)
+    let mut level = |v: &Vec<f64>| floor_level(v, &w067, &mut buf);
+    let mut own = FloorLevels::default();
+    for fi in 0..2 {
+        own.toe[fi] = level(&toe_h[fi]);
+        own.ankle[fi] = level(&ank_h[fi]);
+    }
+    let levels = match pooled {
+        Some(p) if own.nearest(p) <= POOLED_LEVEL_MATCH_M => *p,
+        _ => own,
     };
-    let toe_rel: Vec<Vec<f64>> = toe_h
-        .iter()
-        .map(|v| {
-            let l = level(v);
-            v.iter().map(|h| (h - l).max(-SINK_CLAMP_M)).collect()
-        })
-        .collect();
-    let ank_rel: Vec<Vec<f64>> = ank_h
-        .iter()
-        .map(|v| {
-            let l = level(v);
-            v.iter().map(|h| (h - l).max(-SINK_CLAMP_M)).collect()
-        })
-        .collect();
+    let rel = |v: &Vec<f64>, l: f64| -> Vec<f64> {
+        v.iter().map(|h| (h - l).max(-SINK_CLAMP_M)).collect()
+    };
+    let toe_rel: Vec<Vec<f64>> = (0..2).map(|fi| rel(&toe_h[fi], levels.toe[fi])).collect();
+    let ank_rel: Vec<Vec<f64>> = (0..2).map(|fi| rel(&ank_h[fi], levels.ankle[fi])).collect();
 
     // The matrix holds the paper's ten columns, or every column (a classifier then picks its set by name).
     let set = if set == FeatureSet::Paper {
@@ -464,6 +545,7 @@ pub fn compute(
         n,
         k,
         leg_m: leg,
+        levels,
         feet: out,
     }
 }

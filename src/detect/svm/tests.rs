@@ -383,6 +383,7 @@ fn model_file_carries_the_svm() {
         n,
         k: FeatureSet::All.n_features(),
         leg_m: 0.85,
+        levels: Default::default(),
         feet,
     };
     let times: Vec<f64> = (0..n).map(|i| i as f64 / 30.0).collect();
