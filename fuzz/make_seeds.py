@@ -162,6 +162,15 @@ def csv_seeds():
             cells += ["" if (f == 3 and j == 15) else f"{v:.4f}" for v in p[j]]
         rows3.append(",".join(cells) + ",0.2")
     write("take_csv", "synthetic_v2_geometric_layout.csv", head3 + "\n" + "\n".join(rows3) + "\n")
+    # A track break (issue 18): 2.4 s of stepping in place, every joint 2 m to the side from frame 36 on, so
+    # both stretches last over 1 s and share their floor levels across the rigid jump (pipeline::pooled_levels).
+    jump = walk(72)
+    for p in jump[36:]:
+        for q in p:
+            q[0] += 2.0
+    # The lower-body layout above keeps it under the fuzzer's 20 kB input limit.
+    rows4 = [",".join(f"{v:.3f}" for _n, j in legs for v in p[j]) + ",0.2" for p in jump]
+    write("take_csv", "jump_break.csv", head3 + "\n" + "\n".join(rows4) + "\n")
 
 
 def text_seeds():
