@@ -163,7 +163,8 @@ def csv_seeds():
         rows3.append(",".join(cells) + ",0.2")
     write("take_csv", "synthetic_v2_geometric_layout.csv", head3 + "\n" + "\n".join(rows3) + "\n")
     # A track break (issue 18): 2.4 s of stepping in place, every joint 2 m to the side from frame 36 on, so
-    # both stretches last over 1 s and share their floor levels across the rigid jump (pipeline::pooled_levels).
+    # both stretches last over 1 s and share their floor levels across the rigid jump
+    # (pipeline::pooled_levels).
     jump = walk(72)
     for p in jump[36:]:
         for q in p:

@@ -39,8 +39,8 @@ ROOMS = [
     ["python"],
 ]
 RANK = {room: i for i, rooms in enumerate(ROOMS) for room in rooms}
-# The lab and the fixtures: the product (every room ranked below them, the wheel's bindings, and every CLI verb
-# but `eval`) must never import these, so detect, lock and the wheel build and run without them.
+# The lab and the fixtures: the product (every room ranked below them, the wheel's bindings, and every CLI
+# verb but `eval`) must never import these, so detect, lock and the wheel build and run without them.
 LAB = {"eval", "testdata"}
 PRODUCT_ABOVE_LAB = {"python"}
 LAB_VERBS = {"eval.rs"}
@@ -71,7 +71,11 @@ def strip(text: str) -> str:
         elif text.startswith("/*", i):
             j = text.find("*/", i)
             i = n if j < 0 else j + 2
-        elif c == "r" and re.match(r'r#*"', text[i:]) and not (i > 0 and (text[i - 1].isalnum() or text[i - 1] == "_")):
+        elif (
+            c == "r"
+            and re.match(r'r#*"', text[i:])
+            and not (i > 0 and (text[i - 1].isalnum() or text[i - 1] == "_"))
+        ):
             m = re.match(r'r(#*)"', text[i:])
             end = '"' + m.group(1)
             j = text.find(end, i + len(m.group(0)))
@@ -168,7 +172,10 @@ def main() -> int:
             if troom not in RANK:
                 bad.append(f"{'::'.join(mod)} -> {'::'.join(t)}: room '{troom}' is not in ROOMS")
             elif RANK[troom] > RANK[room] or (RANK[troom] == RANK[room]):
-                bad.append(f"{'::'.join(mod)} -> {'::'.join(t)}: '{room}' may not import '{troom}' (upward or sideways)")
+                bad.append(
+                    f"{'::'.join(mod)} -> {'::'.join(t)}: "
+                    f"'{room}' may not import '{troom}' (upward or sideways)"
+                )
 
     for mod, ts in sorted(edges.items()):
         if mod and mod[0] in PRODUCT_ABOVE_LAB:
@@ -180,7 +187,7 @@ def main() -> int:
             continue
         text = drop_cfg_test(strip(p.read_text()))
         for room in sorted(LAB):
-            if re.search(r"\bfootplant::%s\b" % room, text):
+            if re.search(rf"\bfootplant::{room}\b", text):
                 bad.append(f"src/cli/{p.name} -> {room}: a product verb may not import the lab")
 
     # Circles in the module graph (depth-first search, reporting one cycle per back edge).

@@ -10,7 +10,7 @@ cargo clippy --all-targets -- -D warnings
 cargo clippy --features python --lib -- -D warnings
 # Python (benchmark scripts): ruff, when installed (.ci/run installs it).
 if python3 -m ruff --version >/dev/null 2>&1; then
-  python3 -m ruff check benches addon blender_scripts tests
+  python3 -m ruff check benches addon blender_scripts tests fuzz scripts
   python3 -m ruff format --check addon blender_scripts tests footplant.pyi
 else
   echo "note: ruff not installed (python3 -m pip install ruff); Python lint skipped"
