@@ -347,9 +347,10 @@ fn cut_stretches(take: &Take, whole: &Relevelled) -> Vec<(std::ops::Range<usize>
 /// A plain mean of the raw steps carried a walker's stride and a kicking leg's swing into the jump: on a
 /// Kinder-Gator kick it put the re-levelled floor 5 cm off. Across masked frames the velocity is not
 /// extrapolated: UCalgary sub5 Run6's last frame before its masked glitch already rises 7 cm, and four frames
-/// of that put the jump 0.29 m too low and its second stretch's floor where no foot was. The body moved as one when no joint's step lies more than
-/// [`RIGID_JUMP_SPREAD_M`] from that median; bone lengths cannot tell (Kinect's legs of one body differ up
-/// to 2x between the 10 frames either side of an injected jump, in jumps and lunges).
+/// of that put the jump 0.29 m too low and its second stretch's floor where no foot was. The body moved as one
+/// when no joint's step lies more than [`RIGID_JUMP_SPREAD_M`] from that median; bone lengths cannot tell
+/// (Kinect's legs of one body differ up to 2x between the 10 frames either side of an injected jump, in jumps
+/// and lunges).
 fn stretch_offsets(take: &Take) -> (Vec<Vec3>, Vec<bool>) {
     let nj = take.n_joints();
     let used: Vec<usize> = Role::REQUIRED
@@ -379,18 +380,23 @@ fn stretch_offsets(take: &Take) -> (Vec<Vec3>, Vec<bool>) {
                 .iter()
                 .map(|&j| crate::geom::sub(pos(a, j), pos(p, j)))
                 .collect();
+            // The frame before `p` to compensate from, when `p` and `a` are adjacent frames.
+            let dt0 = if p > 0 && a == p + 1 {
+                take.times[p] - take.times[p - 1]
+            } else {
+                0.0
+            };
+            let gap = if dt0 > 0.0 {
+                (take.times[a] - take.times[p]) / dt0
+            } else {
+                0.0
+            };
             let own: Vec<Vec3> = joints
                 .iter()
                 .zip(&raw)
                 .map(|(&j, &step)| {
-                    let dt0 = if p > 0 {
-                        take.times[p] - take.times[p - 1]
-                    } else {
-                        0.0
-                    };
-                    if dt0 > 0.0 && a == p + 1 && present(p - 1, j) {
+                    if dt0 > 0.0 && present(p - 1, j) {
                         let v = crate::geom::sub(pos(p, j), pos(p - 1, j));
-                        let gap = (take.times[a] - take.times[p]) / dt0;
                         crate::geom::sub(step, crate::geom::scale(v, gap))
                     } else {
                         step
