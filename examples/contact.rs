@@ -21,6 +21,9 @@
 //! * `FP_PERTAKE=1`: also print, per real Kinect take, the first decoder's unambiguous-frame counts (`PT name
 //!   Counts {..}`), to find which takes move when the code changes.
 //! * `FP_MOTION=1`: also print unambiguous accuracy per motion.
+//! * `FP_ERRORS=1`: print every unambiguous-frame error of the first decoder on the real Kinect takes (`ERR`
+//!   take frame foot truth, both decisions and probabilities, both feet's toe and ankle heights over their
+//!   floor levels in cm and toe speeds in m/s).
 //! * `FP_DEPTH=1`: print, per 0.5 m band of pelvis depth on the real v2 walks, frames and the share of foot
 //!   joints not tracked, then exit.
 use footplant::detect::classify::Method;
@@ -253,6 +256,9 @@ fn main() -> footplant::Result<()> {
                     mm.smoothing.switch_time_s = s;
                 }
                 experiment::score_take(&mm, row, et, &mut tl[di])?;
+                if di == 0 && std::env::var("FP_ERRORS").is_ok() {
+                    dump_errors(&mm, row, et)?;
+                }
                 if di == 0 && std::env::var("FP_PERTAKE").is_ok() {
                     let mut one = Tally::default();
                     experiment::score_take(&mm, row, et, &mut one)?;
@@ -353,4 +359,83 @@ fn depth_report(pd: &experiment::ProtocolData) {
             100.0 * c[3] as f64 / c[0].max(1) as f64
         );
     }
+}
+
+/// One line per unambiguous-frame error of `row` on a real take (`FP_ERRORS`).
+fn dump_errors(
+    m: &Model,
+    row: &Row,
+    et: &footplant::eval::experiment::EvalTake,
+) -> footplant::error::Result<()> {
+    let Some(u) = &et.tracks.unambiguous else {
+        return Ok(());
+    };
+    let opts = footplant::pipeline::DetectOptions {
+        method: Some(row.method),
+        smoothing: Some(row.smoothing),
+        threshold: row.threshold,
+        support: row.support,
+        ..Default::default()
+    };
+    let det = footplant::pipeline::detect(&et.take, m, &opts)?;
+    let f = &det.analysis.features;
+    let col = |foot: usize, n: &str| f.column(foot, n).unwrap_or_else(|| vec![f64::NAN; f.n]);
+    let th = [col(0, "toe_height_rel"), col(1, "toe_height_rel")];
+    let ah = [col(0, "ankle_height_rel"), col(1, "ankle_height_rel")];
+    let ts = [col(0, "f9_toe_speed"), col(1, "f9_toe_speed")];
+    let lab = &det.labels;
+    let fs = &det.analysis.samples.frame_to_sample;
+    let (mut both, mut both_ok) = (0, 0);
+    for fr in 0..u[0].len().min(u[1].len()).min(lab[0].len()) {
+        if u[0][fr] == Some(false) && u[1][fr] == Some(false) {
+            both += 2;
+            both_ok += usize::from(!lab[0][fr]) + usize::from(!lab[1][fr]);
+        }
+    }
+    // Walking-track frames (a walker in the sensor's good range) whose truth has both feet clearly lifted:
+    // where the two tracks ask for opposite answers.
+    let (mut wf, mut wboth) = (0, 0);
+    if let Some(w) = &et.tracks.walking {
+        for (fr, &inr) in w.iter().enumerate() {
+            if inr {
+                wf += 1;
+                wboth += usize::from(
+                    u[0].get(fr) == Some(&Some(false)) && u[1].get(fr) == Some(&Some(false)),
+                );
+            }
+        }
+    }
+    println!(
+        "BOTH {} {:?} {both} {both_ok} walking {wf} both-lifted {wboth}",
+        et.name, et.tracks.flight_motion
+    );
+    for foot in 0..2 {
+        for fr in 0..u[foot].len().min(lab[foot].len()) {
+            let Some(t) = u[foot][fr] else { continue };
+            let i = fs.get(fr).copied().unwrap_or(usize::MAX);
+            if t == lab[foot][fr] || i >= f.n {
+                continue;
+            }
+            println!(
+                "ERR {} {} {} t{} d{}{} p{:.2}/{:.2} toe {:.1}/{:.1} ank {:.1}/{:.1} v {:.2}/{:.2} tr {}{}",
+                et.name,
+                fr,
+                ["L", "R"][foot],
+                t as u8,
+                lab[0][fr] as u8,
+                lab[1][fr] as u8,
+                det.probs[0][fr],
+                det.probs[1][fr],
+                100.0 * th[0][i],
+                100.0 * th[1][i],
+                100.0 * ah[0][i],
+                100.0 * ah[1][i],
+                ts[0][i],
+                ts[1][i],
+                u[0][fr].map_or("-".into(), |b| (b as u8).to_string()),
+                u[1][fr].map_or("-".into(), |b| (b as u8).to_string()),
+            );
+        }
+    }
+    Ok(())
 }

@@ -8,6 +8,9 @@
 //! * every joint 2 m to the side from mid-take on;
 //! * 15 frames of zeros (Kinect's "no body").
 //!
+//! `FP_GLITCH_KEEP=DIR` copies the clean and the glitched CSV of every take under 95 % into DIR (a folder of
+//! your own, never the repository: the copies are the research-only recordings), to rerun `detect` on them.
+//!
 //! Each glitched copy must exit 0, give one output row per input row and one warning line on stderr, and keep
 //! the labels of the frames more than 10 frames from the glitch equal to the clean copy's on at least 95 % of
 //! frame-feet.
@@ -291,6 +294,14 @@ fn check_kind(g: Glitch, takes: &[PathBuf]) {
             }
             all += 2;
             same += usize::from(lc[f].0 == lb[f].0) + usize::from(lc[f].1 == lb[f].1);
+        }
+        if let Some(keep) = std::env::var_os("FP_GLITCH_KEEP") {
+            if (same as f64) < 0.95 * all as f64 {
+                let stem = p.file_stem().unwrap().to_string_lossy();
+                let keep = Path::new(&keep);
+                std::fs::copy(&clean, keep.join(format!("{g:?}_{stem}_clean.csv"))).unwrap();
+                std::fs::copy(&bad, keep.join(format!("{g:?}_{stem}_bad.csv"))).unwrap();
+            }
         }
         (p.to_path_buf(), same, all, w[0].clone())
     });
