@@ -941,8 +941,13 @@ def support_decide(p, times, ends, toe, ankle, pelvis, smoothing):
     ev = flight_evidence(toe, ankle, pelvis, times, st)
     costs = unsupported_costs(ev, times, st)
     c = max(st["foot_lift_cost"], 0.0)
+    # Model files from before the clear-lift cost lack its fields; the engine's serde defaults are these.
+    c2 = max(st.get("clear_lift_cost", 4.0), 0.0)
+    hi2 = st.get("clear_lift_hi_m", 0.15)
     lift = [
-        c * _ramp(np.minimum(toe[f], ankle[f]), st["foot_lift_lo_m"], st["foot_lift_hi_m"]) for f in range(2)
+        c * _ramp(np.minimum(toe[f], ankle[f]), st["foot_lift_lo_m"], st["foot_lift_hi_m"])
+        + c2 * _ramp(np.minimum(toe[f], ankle[f]), st["foot_lift_hi_m"], hi2)
+        for f in range(2)
     ]
     raw = decode_pair(p, times, costs, lift, smoothing["switch_time_s"], smoothing.get("threshold", 0.5))
     cleaned = [clean_spans(raw[f], times, ends) for f in range(2)]

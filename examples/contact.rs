@@ -9,7 +9,8 @@
 //!   pair decoder (switch time S, threshold T, unsupported cost C, lift evidence ramp LO-HI metres, ballistic
 //!   ramp BLO-BHI g; BHI 0 = no ballistic evidence; LO `inf` = no lift evidence), optionally `@CTX@CLO@FC`:
 //!   flight context +-CTX s with cost CLO there, and the lifted-foot cost FC (unset: 0, no context, no lifted-
-//!   foot cost). Default: the shipped HMM,
+//!   foot cost), and `@CL` the clear-lift cost (unset: the shipped 4; `@0` is the decoder before it). Default:
+//!   the shipped HMM,
 //!   the pair decoder without flight evidence and with the default evidence.
 //! * `FP_TAG`: the cache tag (change it with the training recipe).
 //! * `FP_LABELS=contact`: train on contact labels (reference rule plus the support rule on takes without
@@ -56,6 +57,10 @@ fn decoders() -> Vec<(String, Row)> {
                         context_s: p.get(8).map(|v| v.parse().unwrap()).unwrap_or(0.0),
                         flight_context_cost: p.get(9).map(|v| v.parse().unwrap()).unwrap_or(0.0),
                         foot_lift_cost: p.get(10).map(|v| v.parse().unwrap()).unwrap_or(0.0),
+                        clear_lift_cost: p
+                            .get(11)
+                            .map(|v| v.parse().unwrap())
+                            .unwrap_or(SupportSettings::default().clear_lift_cost),
                         ..Default::default()
                     }),
                 ),

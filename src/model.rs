@@ -266,7 +266,9 @@ impl Model {
             && ok(sp.flight_context_cost)
             && ok(sp.foot_lift_cost)
             && ok(sp.foot_lift_lo_m)
-            && ok(sp.foot_lift_hi_m))
+            && ok(sp.foot_lift_hi_m)
+            && ok(sp.clear_lift_cost)
+            && ok(sp.clear_lift_hi_m))
         {
             return Err(bad(
                 "smoothing.support (finite, 0 or more)",

@@ -83,6 +83,13 @@ pub struct SupportSettings {
     pub foot_lift_cost: f64,
     pub foot_lift_lo_m: f64,
     pub foot_lift_hi_m: f64,
+    /// A foot clearly lifted costs `clear_lift_cost` more again as planted, ramping from `foot_lift_hi_m` to
+    /// `clear_lift_hi_m` of its lower joint: at 15 cm the two costs (8 + 4) reach `unsupported_cost`, so the
+    /// decoder no longer plants a foot whose toe and ankle both read that far up just because the body needs a
+    /// support; it plants the other foot or, where both read that far up, neither (docs/evaluation.md,
+    /// "Where the real errors are"). 0 switches it off.
+    pub clear_lift_cost: f64,
+    pub clear_lift_hi_m: f64,
 }
 
 impl Default for SupportSettings {
@@ -103,6 +110,8 @@ impl Default for SupportSettings {
             foot_lift_cost: 8.0,
             foot_lift_lo_m: 0.05,
             foot_lift_hi_m: 0.10,
+            clear_lift_cost: 4.0,
+            clear_lift_hi_m: 0.15,
         }
     }
 }
@@ -122,6 +131,8 @@ pub const NO_FLIGHT_EVIDENCE: SupportSettings = SupportSettings {
     foot_lift_cost: 8.0,
     foot_lift_lo_m: 0.05,
     foot_lift_hi_m: 0.10,
+    clear_lift_cost: 0.0,
+    clear_lift_hi_m: 0.15,
 };
 
 /// Decide planted / not per sample.

@@ -133,12 +133,15 @@ pub fn unsupported_costs(evidence: &[f64], times: &[f64], s: &SupportSettings) -
 }
 
 /// Per-sample extra cost of one foot planted: `foot_lift_cost` times the ramp of its lower joint's height
-/// (toe or ankle, metres over its floor level) from `foot_lift_lo_m` to `foot_lift_hi_m`.
+/// (toe or ankle, metres over its floor level) from `foot_lift_lo_m` to `foot_lift_hi_m`, plus
+/// `clear_lift_cost` times its ramp from `foot_lift_hi_m` to `clear_lift_hi_m`.
 pub fn foot_lift_costs(toe: &[f64], ankle: &[f64], s: &SupportSettings) -> Vec<f64> {
     toe.iter()
         .zip(ankle)
         .map(|(t, a)| {
-            s.foot_lift_cost.max(0.0) * ramp(t.min(*a), s.foot_lift_lo_m, s.foot_lift_hi_m)
+            let low = t.min(*a);
+            s.foot_lift_cost.max(0.0) * ramp(low, s.foot_lift_lo_m, s.foot_lift_hi_m)
+                + s.clear_lift_cost.max(0.0) * ramp(low, s.foot_lift_hi_m, s.clear_lift_hi_m)
         })
         .collect()
 }
@@ -286,6 +289,36 @@ mod tests {
             assert_eq!(supported, !(40..45).contains(&i), "sample {i}");
         }
         assert!((20..30).all(|i| d[1][i] || d[0][i]));
+    }
+
+    #[test]
+    fn a_clearly_lifted_foot_costs_as_much_as_no_support() {
+        let s = SupportSettings::default();
+        let h = [0.0, 0.05, 0.075, 0.10, 0.125, 0.15, 0.40];
+        let c = foot_lift_costs(&h, &[0.5; 7], &s);
+        let want = [0.0, 0.0, 4.0, 8.0, 10.0, 12.0, 12.0];
+        for (got, want) in c.iter().zip(want) {
+            assert!((got - want).abs() < 1e-9, "{c:?}");
+        }
+        // The lower joint counts: a toe 40 cm up over an ankle at 5 cm costs nothing.
+        assert_eq!(foot_lift_costs(&[0.40], &[0.05], &s), vec![0.0]);
+        assert_eq!(c[5], s.unsupported_cost);
+        // Both feet 20 cm up on every sample, the classifier unsure of both (p 0.2): planting either costs
+        // more than leaving the body unsupported, so neither is planted; with only the 5-10 cm cost one is.
+        let n = 20;
+        let t = times(n);
+        let (p, up) = (vec![0.2; n], vec![0.2; n]);
+        let lift = foot_lift_costs(&up, &up, &s);
+        let none = vec![s.unsupported_cost; n];
+        let d = decode_pair([&p, &p], &t, &none, [&lift, &lift], 0.15, 0.45);
+        assert!((0..n).all(|i| !d[0][i] && !d[1][i]), "{d:?}");
+        let old = SupportSettings {
+            clear_lift_cost: 0.0,
+            ..Default::default()
+        };
+        let lift = foot_lift_costs(&up, &up, &old);
+        let d = decode_pair([&p, &p], &t, &none, [&lift, &lift], 0.15, 0.45);
+        assert!((0..n).all(|i| d[0][i] || d[1][i]), "{d:?}");
     }
 
     #[test]

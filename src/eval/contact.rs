@@ -337,7 +337,52 @@ DECODERS=\"h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8\" FP_MOTION=1 nice
   97.18 -> 95.77), CMU 97.35 % (-0.03), Bandai 97.30 % (+0.34), flights CMU 95.77 % (+0.48). **Not shipped**:
   the physical track gains 0.8 points and the real Kinect takes lose 1.0; the real unambiguous target (99.3 %)
   is the one furthest from reach, and this moves away from it. Where the real errors come from (planted
-  against lifted, or the reverse, and at which speeds) was not measured error by error.
+  against lifted, or the reverse, and at which speeds) was not measured error by error then; it is
+  now, in the next paragraph.
+* **Where the real errors are, error by error** (2026-12-23; `FP_ERRORS=1` with the command above prints every
+  real-Kinect unambiguous-frame error of the first decoder: take, frame, foot, truth, both decisions and
+  probabilities, both feet's toe and ankle heights over their levels and toe speeds). The shipped decoder
+  before this paragraph made 96 errors on 8,159 pairs (98.82 %):
+  * 51 on frames whose truth has **both feet clearly lifted** (toe and ankle over 10 cm, unfiltered), where the
+    decoder planted one (29 on UTKinect, 24 on the UCalgary walks, 3 on the Kinect v2 walk). The decoder already
+    says \"neither\" on 1,633 of the 1,684 such pairs of the takes without flight; the 51 are short spans inside a
+    plant, where the lifted-foot cost (8) and the foot's emission stayed under the unsupported cost (12) once the
+    switch costs were added. Only 66 of the walking track's 4,139 frames carry such a truth, so the walking and
+    the unambiguous targets do not contradict each other there.
+  * 30 on **support-rule frames decoded \"neither\"** (one foot clearly up, the other within 5 cm): a flight
+    context opened by the pelvis (kicks, the first frames of a take) with a supporting foot the sensor reads at
+    0.1-3 m/s (11 Kinder-Gator, 12 UCalgary, 5 UTKinect, 2 Kinect v2 walk).
+  * 4 on the first frames of a \"raise your hand\" take (all planted by its protocol; the right foot read 5-8 cm
+    up), 11 others where the decoder planted the wrong foot.
+* **Shipped from it: a clearly lifted foot costs as much as no support.** `SupportSettings::clear_lift_cost`:
+  on top of the lifted-foot cost (8 over 5-10 cm of the foot's lower joint) a second ramp adds 4 from 10 to
+  15 cm, so a foot whose toe and ankle both read 15 cm up costs the full unsupported cost as planted. Same
+  models, folds, copies and seeds (`DECODERS=\"p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8@0,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8\"`,
+  the trailing `@0` is the decoder before):
+
+  | decoder | walking | slide p90 (cm) | real unambiguous | CMU unambiguous | Bandai unambiguous | flight kept CMU / Bandai / real | all frames CMU / Bandai / real |
+  |---|---|---|---|---|---|---|---|
+  | before (clear-lift cost 0) | 97.73 | 16.4 | 98.82 | 97.38 | 96.96 | 95.29 / 99.59 / 100.00 | 91.73 / 92.66 / 98.82 |
+  | **clear-lift cost 4 over 10-15 cm (shipped)** | **97.63** | 16.4 | **99.03** | **97.40** | 96.93 | 95.29 / 99.59 / 100.00 | 91.74 / 92.63 / 99.03 |
+
+  Real errors 96 -> 79; no real take loses a pair, seven gain (UTKinect s03_e01 +4, s02_e01 +3, UCalgary sub6
+  Run1 +3, ...). The cost was chosen on these sets (4 trials: 4 or 8 over 10-15 cm, 4 over 10-12 cm give the same
+  99.03; 8 over 12-20 cm 98.91; one ramp to 12 over 5-15 cm instead of the two: real 97.51, walking 98.31), so
+  the gain is also given by halves of the real subjects (sorted, alternating): 98.55 -> 98.81 % and 99.12 ->
+  99.28 %. By motion: UTKinect 98.74 -> 99.10, UCalgary walks 97.18 -> 97.54, limps 97.24 -> 97.44,
+  Kinder-Gator kicks 97.80 -> 98.74; CMU walk 97.77 -> 98.27, side steps + backwards walk 94.01 -> 93.95,
+  Bandai walk 93.59 -> 93.48. The physical track is unchanged (93.35 %, every subject the same; `footplant eval
+  --physical`), and so are the glitch checks of issue 18 (`cargo test --release --test glitches`: 99.81 / 98.77 /
+  99.17 %, the same takes under 95 %).
+* **Measured and not shipped, against the 30 \"neither\" errors: a standing foot closes the flight context.**
+  Where a foot's toe and ankle both read under G over their levels, \"neither\" costs the full 12 even in a flight
+  context. G = 3 / 4 / 5 cm: real 99.04 / 99.08 / 99.11 %, but CMU flights kept 93.36 / 91.55 / 89.37 % and
+  Bandai's 89.84 / 86.18 / 82.52 % (a runner's trailing foot reads that low on the noisy copies); only where that
+  foot is also slower than 1 m/s: real 98.88 %, flights 94.81 / 98.78 %; 0.5 m/s: 98.85 %, 94.81 / 99.59 %. The
+  supporting foot the sensor slides reads as fast as a runner's, so the gate cannot tell them apart.
+* **Where the real target stands:** 99.03 % against 99.3 %, 79 errors where 57 would meet it. 35 are frames
+  with both feet read clearly up (the decoder planted the lower one, whose filtered joint reads under 10 cm
+  while the truth's unfiltered 5-frame median reads over), 30 the flight-context gaps above.
 ";
 
 fn pct(c: &Counts) -> String {
