@@ -24,7 +24,7 @@
 //! * `FP_MOTION=1`: also print unambiguous accuracy per motion.
 //! * `FP_ERRORS=1`: print every unambiguous-frame error of the first decoder on the real Kinect takes (`ERR`
 //!   take frame foot truth, both decisions and probabilities, both feet's toe and ankle heights over their
-//!   floor levels in cm and toe speeds in m/s).
+//!   floor levels in cm and toe speeds in m/s); `FP_ERRORS=all` also on the CMU copies.
 //! * `FP_DEPTH=1`: print, per 0.5 m band of pelvis depth on the real v2 walks, frames and the share of foot
 //!   joints not tracked, then exit.
 use footplant::detect::classify::Method;
@@ -243,6 +243,9 @@ fn main() -> footplant::Result<()> {
                         mm.smoothing.switch_time_s = s;
                     }
                     experiment::score_take(&mm, row, &et, &mut cmu[di])?;
+                    if di == 0 && std::env::var("FP_ERRORS").ok().as_deref() == Some("all") {
+                        dump_errors(&mm, row, &et)?;
+                    }
                 }
             }
         }
