@@ -383,6 +383,13 @@ DECODERS=\"h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8\" FP_MOTION=1 nice
 * **Where the real target stands:** 99.03 % against 99.3 %, 79 errors where 57 would meet it. 35 are frames
   with both feet read clearly up (the decoder planted the lower one, whose filtered joint reads under 10 cm
   while the truth's unfiltered 5-frame median reads over), 30 the flight-context gaps above.
+* **The CMU copies' errors, the same way** (`FP_ERRORS=all`): 691 on 26,595 unambiguous pairs (97.40 %). 382
+  are frames whose clean-clip truth has both feet unplanted where the decoder planted one: 127 on 14_27 (sitting
+  on a high stool, feet on its rung: the body rests on the stool, and the decoder, which reads flight only from a
+  ballistic pelvis, has no evidence for \"neither\"), 50 on the uneven terrain, 44 on the dance, 30 on the boxing,
+  19 on the stairs (a foot on a step is over the floor level). 118 have both feet planted where the truth lifts
+  one, 51 are flight-context gaps like the real takes' and 140 the wrong foot or a late edge. Over the clips
+  without flight the decoder already agrees with 5,219 of the 5,562 both-unplanted pairs.
 ";
 
 fn pct(c: &Counts) -> String {
