@@ -393,6 +393,11 @@ fn dump_errors(
     let ts = [col(0, "f9_toe_speed"), col(1, "f9_toe_speed")];
     let lab = &det.labels;
     let fs = &det.analysis.samples.frame_to_sample;
+    let ev = footplant::pipeline::flight_evidence(
+        &det.analysis,
+        &et.take,
+        &row.support.unwrap_or_default(),
+    );
     let (mut both, mut both_ok) = (0, 0);
     for fr in 0..u[0].len().min(u[1].len()).min(lab[0].len()) {
         if u[0][fr] == Some(false) && u[1][fr] == Some(false) {
@@ -425,7 +430,7 @@ fn dump_errors(
                 continue;
             }
             println!(
-                "ERR {} {} {} t{} d{}{} p{:.2}/{:.2} toe {:.1}/{:.1} ank {:.1}/{:.1} v {:.2}/{:.2} tr {}{}",
+                "ERR {} {} {} t{} d{}{} p{:.2}/{:.2} toe {:.1}/{:.1} ank {:.1}/{:.1} v {:.2}/{:.2} ev {:.2} tr {}{}",
                 et.name,
                 fr,
                 ["L", "R"][foot],
@@ -440,6 +445,7 @@ fn dump_errors(
                 100.0 * ah[1][i],
                 ts[0][i],
                 ts[1][i],
+                ev.get(i).copied().unwrap_or(f64::NAN),
                 u[0][fr].map_or("-".into(), |b| (b as u8).to_string()),
                 u[1][fr].map_or("-".into(), |b| (b as u8).to_string()),
             );
