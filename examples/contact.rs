@@ -9,7 +9,8 @@
 //!   pair decoder (switch time S, threshold T, unsupported cost C, lift evidence ramp LO-HI metres, ballistic
 //!   ramp BLO-BHI g; BHI 0 = no ballistic evidence; LO `inf` = no lift evidence), optionally `@CTX@CLO@FC`:
 //!   flight context +-CTX s with cost CLO there, and the lifted-foot cost FC (unset: 0, no context, no lifted-
-//!   foot cost), and `@CL` the clear-lift cost (unset: the shipped 4; `@0` is the decoder before it). Default:
+//!   foot cost), `@CL` the clear-lift cost (unset: the shipped 4; `@0` is the decoder before it) and `@BML`
+//!   the ballistic evidence's lowest-joint height (unset: the shipped 0.02 m). Default:
 //!   the shipped HMM,
 //!   the pair decoder without flight evidence and with the default evidence.
 //! * `FP_TAG`: the cache tag (change it with the training recipe).
@@ -61,6 +62,10 @@ fn decoders() -> Vec<(String, Row)> {
                             .get(11)
                             .map(|v| v.parse().unwrap())
                             .unwrap_or(SupportSettings::default().clear_lift_cost),
+                        ballistic_min_lift_m: p
+                            .get(12)
+                            .map(|v| v.parse().unwrap())
+                            .unwrap_or(SupportSettings::default().ballistic_min_lift_m),
                         ..Default::default()
                     }),
                 ),

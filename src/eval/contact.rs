@@ -390,6 +390,11 @@ DECODERS=\"h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8\" FP_MOTION=1 nice
   19 on the stairs (a foot on a step is over the floor level). 118 have both feet planted where the truth lifts
   one, 51 are flight-context gaps like the real takes' and 140 the wrong foot or a late edge. Over the clips
   without flight the decoder already agrees with 5,219 of the 5,562 both-unplanted pairs.
+* **Measured and not shipped: ballistic evidence only while every foot joint is higher.** Evidence counts today
+  while the lowest of the four foot joints is 2 cm up (`ballistic_min_lift_m`); at 3 / 4 / 5 cm (the harness's
+  `@BML`): real 99.12 / 99.15 / 99.18 %, CMU 97.39 / 97.20 / 96.80 %, Bandai 96.93 / 96.68 / 96.82 %, flights
+  kept on CMU 95.17 / 93.96 / 93.12 % and on Bandai 99.59 / 95.93 / 95.53 % (walking 97.63-97.68 %). At 3 cm it
+  buys 7 real pairs with CMU flights, a target already missed, moving further away.
 ";
 
 fn pct(c: &Counts) -> String {
