@@ -26,6 +26,8 @@
 //! * `FP_ERRORS=1`: print every unambiguous-frame error of the first decoder on the real Kinect takes (`ERR`
 //!   take frame foot truth, both decisions and probabilities, both feet's toe and ankle heights over their
 //!   floor levels in cm and toe speeds in m/s); `FP_ERRORS=all` also on the CMU copies.
+//! * `FP_DEPTHERR=1` (with `FP_ERRORS`): also print, per take, the unambiguous pairs and errors with the pelvis
+//!   in Kinect's tracking range (0.8-4.5 m from the sensor) and outside it (`DEPTH name out N E in N E`).
 //! * `FP_DEPTH=1`: print, per 0.5 m band of pelvis depth on the real v2 walks, frames and the share of foot
 //!   joints not tracked, then exit.
 use footplant::detect::classify::Method;
@@ -427,6 +429,25 @@ fn dump_errors(
         "BOTH {} {:?} {both} {both_ok} walking {wf} both-lifted {wboth}",
         et.name, et.tracks.flight_motion
     );
+    if std::env::var_os("FP_DEPTHERR").is_some() {
+        // Unambiguous pairs and errors by the pelvis's depth from the sensor: in Kinect's tracking range
+        // (0.8-4.5 m) or not.
+        let pj = et.take.joint(footplant::take::Role::Pelvis);
+        let mut c = [[0usize; 2]; 2];
+        for foot in 0..2 {
+            for fr in 0..u[foot].len().min(lab[foot].len()) {
+                let Some(t) = u[foot][fr] else { continue };
+                let z = pj.map_or(f64::NAN, |j| et.take.pos(fr, j)[2]);
+                let inr = usize::from((0.8..=4.5).contains(&z));
+                c[inr][0] += 1;
+                c[inr][1] += usize::from(t != lab[foot][fr]);
+            }
+        }
+        println!(
+            "DEPTH {} out {} {} in {} {}",
+            et.name, c[0][0], c[0][1], c[1][0], c[1][1]
+        );
+    }
     for foot in 0..2 {
         for fr in 0..u[foot].len().min(lab[foot].len()) {
             let Some(t) = u[foot][fr] else { continue };
