@@ -1094,6 +1094,7 @@ def gate_height(x, names):
 BREAK_M = 0.5
 BODY_SPEED_M_S = 4.0
 RIGID_JUMP_SPREAD_M = 0.5  # pipeline.rs
+JUMP_SIDE_FRAMES, JUMP_SIDE_MAX_S = 2, 0.1  # pipeline.rs central_step
 POOLED_LEVEL_MATCH_M = 0.05  # features.rs
 REQUIRED_ROLES = (
     "left_hip",
@@ -1127,10 +1128,36 @@ def track_breaks(take):
     return [int(f) for f in here[(common.sum(axis=1) >= 3) & (least > allowed)]]
 
 
+def _central_steps(take, pos, present, p, a, own):
+    """pipeline.rs central_step: where the JUMP_SIDE_FRAMES + 1 frames either side of adjacent frames p, a
+    hold the joint within JUMP_SIDE_MAX_S, its step is the two sides' mean positions' difference less the mean
+    of their velocities over the time between the means (the same operations in the same order as there)."""
+    k, t = JUMP_SIDE_FRAMES, take.times
+    if a != p + 1 or p < k or a + k >= len(pos):
+        return own
+    if t[p] - t[p - k] > JUMP_SIDE_MAX_S or t[a + k] - t[a] > JUMP_SIDE_MAX_S:
+        return own
+    ok = present[p - k : a + k + 1].all(axis=0)
+
+    def side(f0, f1):
+        n = f1 - f0 + 1
+        mean = pos[f0 : f1 + 1].sum(axis=0) * (1.0 / n)
+        mean_t = t[f0 : f1 + 1].sum() / n
+        v = (pos[f1] - pos[f0]) * (1.0 / (t[f1] - t[f0]))
+        return mean, mean_t, v
+
+    pb, tb, vb = side(p - k, p)
+    pa, ta, va = side(a, a + k)
+    step = (pa - pb) - ((vb + va) * 0.5) * (ta - tb)
+    out = own.copy()
+    out[ok] = step[ok]
+    return out
+
+
 def stretch_offsets(take, breaks):
     """The whole body's summed jump at each stretch's start, and per break whether the body moved as one
-    (pipeline.rs stretch_offsets): each joint's step (less its own motion when the frames are adjacent), the
-    per-axis median,
+    (pipeline.rs stretch_offsets): each joint's step (less its own motion when the frames are adjacent, from
+    both sides' velocities where the frames around allow), the per-axis median,
     rigid when no joint lies more than RIGID_JUMP_SPREAD_M from it; otherwise the mean of the raw steps."""
     pos = take.positions[:, _break_joints(take)]
     present = np.isfinite(pos).all(axis=2)
@@ -1152,6 +1179,7 @@ def stretch_offsets(take, breaks):
                     v = pos[before, both] - pos[before - 1, both]
                     gap = (take.times[after] - take.times[before]) / dt0
                     own[seen] = raw[seen] - v[seen] * gap
+                own = _central_steps(take, pos[:, both], present[:, both], before, after, own)
                 jump = np.median(own, axis=0)
                 one = bool((np.linalg.norm(own - jump, axis=1) <= RIGID_JUMP_SPREAD_M).all())
                 acc = acc + (jump if one else raw.mean(axis=0))

@@ -26,8 +26,9 @@
 //! * `FP_ERRORS=1`: print every unambiguous-frame error of the first decoder on the real Kinect takes (`ERR`
 //!   take frame foot truth, both decisions and probabilities, both feet's toe and ankle heights over their
 //!   floor levels in cm and toe speeds in m/s); `FP_ERRORS=all` also on the CMU copies.
-//! * `FP_DEPTHERR=1` (with `FP_ERRORS`): also print, per take, the unambiguous pairs and errors with the pelvis
-//!   in Kinect's tracking range (0.8-4.5 m from the sensor) and outside it (`DEPTH name out N E in N E`).
+//! * `FP_DEPTHERR=LO:HI` (with `FP_ERRORS`): also print, per take, the unambiguous pairs and errors with the
+//!   pelvis LO-HI metres from the sensor and outside (`DEPTH name out N E in N E`; other values: 0.8:4.5,
+//!   Kinect's tracking range).
 //! * `FP_DEPTH=1`: print, per 0.5 m band of pelvis depth on the real v2 walks, frames and the share of foot
 //!   joints not tracked, then exit.
 use footplant::detect::classify::Method;
@@ -438,7 +439,14 @@ fn dump_errors(
             for fr in 0..u[foot].len().min(lab[foot].len()) {
                 let Some(t) = u[foot][fr] else { continue };
                 let z = pj.map_or(f64::NAN, |j| et.take.pos(fr, j)[2]);
-                let inr = usize::from((0.8..=4.5).contains(&z));
+                let (lo, hi) = std::env::var("FP_DEPTHERR")
+                    .ok()
+                    .and_then(|v| {
+                        let (a, b) = v.split_once(':')?;
+                        Some((a.parse().ok()?, b.parse().ok()?))
+                    })
+                    .unwrap_or((0.8, 4.5));
+                let inr = usize::from((lo..=hi).contains(&z));
                 c[inr][0] += 1;
                 c[inr][1] += usize::from(t != lab[foot][fr]);
             }

@@ -343,7 +343,8 @@ fn cut_stretches(take: &Take, whole: &Relevelled) -> Vec<(std::ops::Range<usize>
 /// How far the whole body moved at each stretch's start, summed from the take's start, and per break whether
 /// the body moved as one there (a rigid jump). The step across a break is measured per detection joint from
 /// the last frame before it with them present to the first after, less, when those frames are adjacent, the
-/// joint's own motion (its velocity over the frame before); the jump is the per-axis median over the joints.
+/// joint's own motion (from both sides' velocities where the frames around allow, [`central_step`]; else its
+/// velocity over the frame before); the jump is the per-axis median over the joints.
 /// A plain mean of the raw steps carried a walker's stride and a kicking leg's swing into the jump: on a
 /// Kinder-Gator kick it put the re-levelled floor 5 cm off. Across masked frames the velocity is not
 /// extrapolated: UCalgary sub5 Run6's last frame before its masked glitch already rises 7 cm, and four frames
@@ -395,6 +396,9 @@ fn stretch_offsets(take: &Take) -> (Vec<Vec3>, Vec<bool>) {
                 .iter()
                 .zip(&raw)
                 .map(|(&j, &step)| {
+                    if let Some(s) = central_step(take, p, a, j) {
+                        return s;
+                    }
                     if dt0 > 0.0 && present(p - 1, j) {
                         let v = crate::geom::sub(pos(p, j), pos(p - 1, j));
                         crate::geom::sub(step, crate::geom::scale(v, gap))
@@ -436,6 +440,50 @@ fn stretch_offsets(take: &Take) -> (Vec<Vec3>, Vec<bool>) {
 /// passes (the same walker, the sensor re-centred), and its second stretch, whose every floor level lies
 /// 0.10-0.14 m from the pooled ones, keeps its own ([`features::POOLED_LEVEL_MATCH_M`]).
 const RIGID_JUMP_SPREAD_M: f64 = 0.5;
+
+/// Frames either side of a break that [`central_step`] averages, and the most time they may span (s).
+const JUMP_SIDE_FRAMES: usize = 2;
+const JUMP_SIDE_MAX_S: f64 = 0.1;
+
+/// Joint `j`'s step from frame `p` to the adjacent frame `a` less its own motion, from the
+/// [`JUMP_SIDE_FRAMES`] + 1 frames either side: the difference of the two sides' mean positions less the mean
+/// of the two sides' velocities over the time between those means. The velocity over the frame before alone
+/// misses the body's acceleration: a jumping child's pelvis, at up to 1 g, moves about 1 cm off its line in a
+/// 1/30 s frame, and that estimate came out 0.9 cm low on Kinder-Gator p474_21, which moved its refitted
+/// floor 2.2 cm; the central estimate put 4 of the 9 takes that the injected 2 m jump left under 95 % over it
+/// (docs/reliability.md). None when a side lacks the joint on one of its frames or spans more than
+/// [`JUMP_SIDE_MAX_S`]: at UTKinect's 5-7 rows a second three frames hold 0.4 s of motion, and the estimate
+/// put s03_e01's jump 2.7 cm off vertically (the frame before's: 0.06 cm).
+fn central_step(take: &Take, p: usize, a: usize, j: usize) -> Option<Vec3> {
+    let k = JUMP_SIDE_FRAMES;
+    if a != p + 1 || p < k || a + k >= take.n_frames() {
+        return None;
+    }
+    let t = &take.times;
+    if t[p] - t[p - k] > JUMP_SIDE_MAX_S || t[a + k] - t[a] > JUMP_SIDE_MAX_S {
+        return None;
+    }
+    let nj = take.n_joints();
+    let pos = |f: usize| take.positions[f * nj + j];
+    if !(p - k..=a + k).all(|f| crate::geom::is_present(pos(f))) {
+        return None;
+    }
+    // Mean position, mean time and velocity of frames f0..=f1.
+    let side = |f0: usize, f1: usize| -> (Vec3, f64, Vec3) {
+        let n = (f1 - f0 + 1) as f64;
+        let sum = (f0..=f1).fold([0.0; 3], |acc, f| crate::geom::add(acc, pos(f)));
+        let mean_t = (f0..=f1).map(|f| t[f]).sum::<f64>() / n;
+        let v = crate::geom::scale(crate::geom::sub(pos(f1), pos(f0)), 1.0 / (t[f1] - t[f0]));
+        (crate::geom::scale(sum, 1.0 / n), mean_t, v)
+    };
+    let (pb, tb, vb) = side(p - k, p);
+    let (pa, ta, va) = side(a, a + k);
+    let v = crate::geom::scale(crate::geom::add(vb, va), 0.5);
+    Some(crate::geom::sub(
+        crate::geom::sub(pa, pb),
+        crate::geom::scale(v, ta - tb),
+    ))
+}
 
 /// A take with track breaks, measured once as one: each stretch's jump ([`stretch_offsets`]), the breaks the
 /// body moved as one across, and, without a floor from the file, the whole take with every stretch moved back
@@ -875,6 +923,40 @@ mod tests {
                 assert!((lv.ankle[k] - c.ankle[k]).abs() < 0.001, "{lv:?} vs {c:?}");
             }
         }
+    }
+
+    #[test]
+    fn a_jump_in_mid_flight_is_measured_from_both_sides() {
+        // The sample re-timed to 30 Hz and falling at 1 g the whole take (a jumping body between take-off and
+        // landing), 2 m to the side from mid-take on. The frame before's velocity misses the fall's g dt^2
+        // (1.1 cm at 30 Hz); both sides' velocities do not.
+        let mut t = with_break(|p, _| [p[0] + 2.0, p[1], p[2]]);
+        let (nf, nj) = (t.n_frames(), t.n_joints());
+        let mid = (nf / 2) as f64 / 30.0;
+        for fr in 0..nf {
+            t.times[fr] = fr as f64 / 30.0;
+            let fall = 0.5 * crate::detect::support::G * (t.times[fr] - mid).powi(2);
+            for j in 0..nj {
+                t.positions[fr * nj + j][1] -= fall;
+            }
+        }
+        let (offsets, rigid) = stretch_offsets(&t);
+        assert_eq!(rigid, vec![true]);
+        let o = offsets[1];
+        assert!(
+            (o[0] - 2.0).abs() < 0.01 && o[1].abs() < 0.002 && o[2].abs() < 0.01,
+            "{o:?}"
+        );
+        // What the frame before's velocity gives for the same break: the pelvis's vertical step, 1 cm off.
+        let (p, a) = (nf / 2 - 1, nf / 2);
+        let j = t.joint(Role::Pelvis).unwrap();
+        let y = |f: usize| t.positions[f * nj + j][1];
+        let frame_before = (y(a) - y(p)) - (y(p) - y(p - 1));
+        let own = central_step(&t, p, a, j).unwrap()[1];
+        assert!(
+            frame_before.abs() > 0.009 && own.abs() < 0.002,
+            "{frame_before} {own}"
+        );
     }
 
     #[test]
