@@ -460,7 +460,12 @@ fn central_step(take: &Take, p: usize, a: usize, j: usize) -> Option<Vec3> {
         return None;
     }
     let t = &take.times;
-    if t[p] - t[p - k] > JUMP_SIDE_MAX_S || t[a + k] - t[a] > JUMP_SIDE_MAX_S {
+    // A file's clock may repeat a time (the rows stay); a side without elapsed time has no velocity.
+    let span = |f0: usize, f1: usize| t[f1] - t[f0];
+    if !(span(p - k, p) > 0.0 && span(a, a + k) > 0.0)
+        || span(p - k, p) > JUMP_SIDE_MAX_S
+        || span(a, a + k) > JUMP_SIDE_MAX_S
+    {
         return None;
     }
     let nj = take.n_joints();
@@ -957,6 +962,13 @@ mod tests {
             frame_before.abs() > 0.009 && own.abs() < 0.002,
             "{frame_before} {own}"
         );
+        // A clock that repeats a time leaves that side without a velocity: no central estimate, and the jump
+        // stays finite.
+        let mut r = t.clone();
+        r.times[p - 1] = r.times[p - 2];
+        r.times[p] = r.times[p - 2];
+        assert!(central_step(&r, p, a, j).is_none());
+        assert!(stretch_offsets(&r).0[1].iter().all(|v| v.is_finite()));
     }
 
     #[test]
