@@ -430,22 +430,19 @@ fn dump_errors(
         "BOTH {} {:?} {both} {both_ok} walking {wf} both-lifted {wboth}",
         et.name, et.tracks.flight_motion
     );
-    if std::env::var_os("FP_DEPTHERR").is_some() {
-        // Unambiguous pairs and errors by the pelvis's depth from the sensor: in Kinect's tracking range
-        // (0.8-4.5 m) or not.
+    if let Ok(range) = std::env::var("FP_DEPTHERR") {
+        // Unambiguous pairs and errors by the pelvis's depth from the sensor: within LO-HI m (default
+        // Kinect's tracking range, 0.8-4.5 m) or not.
+        let (lo, hi) = range
+            .split_once(':')
+            .and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?)))
+            .unwrap_or((0.8, 4.5));
         let pj = et.take.joint(footplant::take::Role::Pelvis);
         let mut c = [[0usize; 2]; 2];
         for foot in 0..2 {
             for fr in 0..u[foot].len().min(lab[foot].len()) {
                 let Some(t) = u[foot][fr] else { continue };
                 let z = pj.map_or(f64::NAN, |j| et.take.pos(fr, j)[2]);
-                let (lo, hi) = std::env::var("FP_DEPTHERR")
-                    .ok()
-                    .and_then(|v| {
-                        let (a, b) = v.split_once(':')?;
-                        Some((a.parse().ok()?, b.parse().ok()?))
-                    })
-                    .unwrap_or((0.8, 4.5));
                 let inr = usize::from((lo..=hi).contains(&z));
                 c[inr][0] += 1;
                 c[inr][1] += usize::from(t != lab[foot][fr]);

@@ -461,11 +461,8 @@ fn central_step(take: &Take, p: usize, a: usize, j: usize) -> Option<Vec3> {
     }
     let t = &take.times;
     // A file's clock may repeat a time (the rows stay); a side without elapsed time has no velocity.
-    let span = |f0: usize, f1: usize| t[f1] - t[f0];
-    if !(span(p - k, p) > 0.0 && span(a, a + k) > 0.0)
-        || span(p - k, p) > JUMP_SIDE_MAX_S
-        || span(a, a + k) > JUMP_SIDE_MAX_S
-    {
+    let spans = [t[p] - t[p - k], t[a + k] - t[a]];
+    if !spans.iter().all(|s| *s > 0.0 && *s <= JUMP_SIDE_MAX_S) {
         return None;
     }
     let nj = take.n_joints();

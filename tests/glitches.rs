@@ -334,8 +334,8 @@ fn check_kind(g: Glitch, takes: &[PathBuf]) {
     // on a child's jumping take where the glitch moves the decoder's flight context. Since the stretches of one
     // body share their floor levels (pipeline::pooled_levels) the jump keeps 98.77 %, worst 73.23 %, 9 takes
     // under 95 %, and since the jump is measured from both sides of the break (pipeline::central_step)
-    // 98.96 %, the same worst, 5 takes under 95 % (docs/reliability.md). The floors asserted here are those measured worst with a margin, so a
-    // regression still fails; the per-take target is not met.
+    // 98.96 %, the same worst, 5 takes under 95 % (docs/reliability.md). The floors asserted here are those
+    // measured worst with a margin, so a regression still fails; the per-take target is not met.
     assert!(
         same as f64 >= 0.95 * all as f64,
         "{g:?}: labels away from the glitch equal on {same} of {all} frame-feet"
