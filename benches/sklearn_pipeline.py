@@ -310,7 +310,9 @@ def noise_sigma(pos):
     return sn
 
 
-def abf(samples, radius=3, inferred_weight=0.3):
+def abf(samples, radius=3, inferred_weight=0.3, noise=None):
+    """`noise`, per joint (NaN: none), replaces the take's own noise levels (denoise.rs
+    `denoise_joints_with`)."""
     p, trk, t = samples.positions, samples.tracking, samples.times
     n, nj, _ = p.shape
     out = p.copy()
@@ -320,6 +322,8 @@ def abf(samples, radius=3, inferred_weight=0.3):
     mdt = max(float(np.median(np.diff(t))), 1e-9)
     present = (trk != MISSING) & ~np.isnan(p).any(axis=2)
     sn = noise_sigma(p)
+    if noise is not None:
+        sn = np.where(np.isnan(noise), sn, noise)
     sn = np.maximum(np.where(np.isnan(sn), 0.01, sn), 0.001)
     # sigma_d = 2 sigma_n and the similarity's sigma_u = 2 sigma_n: one Gaussian of the distance serves both.
     inv2s = 1.0 / (2.0 * (2.0 * sn) ** 2)
@@ -587,12 +591,30 @@ def _window_median(v, lo, hi):
     return a + (b - a) * 0.5
 
 
-def features(times, pos, roles, normal, d, names=EXTENDED_V2, clamp=None, pooled=None, levels_out=None):
+def leg_length(pos, roles):
+    """Hip-knee plus knee-ankle, the median over samples and both legs; 0.8 without a leg (features.rs)."""
+    P = lambda role: pos[:, roles[role]]  # noqa: E731
+    legs = np.concatenate(
+        [
+            np.linalg.norm(P(f"{s}_hip") - P(f"{s}_knee"), axis=1)
+            + np.linalg.norm(P(f"{s}_knee") - P(f"{s}_ankle"), axis=1)
+            for s in ("left", "right")
+        ]
+    )
+    legs = legs[np.isfinite(legs)]
+    leg = float(np.median(legs)) if len(legs) else 0.0
+    return leg if leg > 1e-3 else 0.8
+
+
+def features(
+    times, pos, roles, normal, d, names=EXTENDED_V2, clamp=None, pooled=None, levels_out=None, leg=None
+):
     """Per foot (left, right) an (n, len(names)) matrix of the named columns. Names of the v1 set (22 columns,
     `toe_height_min3`, `toe_speed_med5`) select v1's floor level as well; `clamp` (m, `sink_clamp`) bounds the
     relative heights from below. `pooled`, ([toe L, toe R], [ankle L, ankle R]) floor levels, replaces the
     take's own when one of them lies within POOLED_LEVEL_MATCH_M of it (features.rs `compute_with`);
-    `levels_out`, a list, receives the levels used in that layout."""
+    `levels_out`, a list, receives the levels used in that layout; `leg` (m) replaces the take's leg
+    length."""
     n = len(times)
     level_v1 = "toe_height_min3" in names or "toe_speed_med5" in names
     P = lambda role: pos[:, roles[role]]  # noqa: E731
@@ -602,13 +624,8 @@ def features(times, pos, roles, normal, d, names=EXTENDED_V2, clamp=None, pooled
     ]
     hc = P("pelvis")
     up = normal
-    legs = np.concatenate(
-        [np.linalg.norm(h - k, axis=1) + np.linalg.norm(k - a, axis=1) for h, k, a, _ in feet]
-    )
-    legs = legs[np.isfinite(legs)]
-    leg = float(np.median(legs)) if len(legs) else 0.0
-    if not leg > 1e-3:
-        leg = 0.8
+    if leg is None:
+        leg = leg_length(pos, roles)
     toe_h = [f[3] @ normal + d for f in feet]
     ank_h = [f[2] @ normal + d for f in feet]
 
@@ -1188,9 +1205,9 @@ def stretch_offsets(take, breaks):
     return out, rigid
 
 
-def pooled_levels(take, ranges, rigid, whole, model):
-    """Per stretch the floor levels of the stretches one body is followed through (pipeline.rs
-    pooled_levels): each group joined by rigid jumps read from the re-levelled take; None alone."""
+def pooled_body(take, ranges, rigid, whole, model):
+    """Per stretch (floor levels, per-joint noise, leg length) of the stretches one body is followed through
+    (pipeline.rs pooled_body): each group joined by rigid jumps read from the re-levelled take; None alone."""
     s, filt, (normal, d) = whole
     out, first = [], 0
     for k in range(len(ranges)):
@@ -1202,6 +1219,7 @@ def pooled_levels(take, ranges, rigid, whole, model):
             lv = []
             cols = with_gate_columns(model.names)
             features(s.times[sa:sb], filt[sa:sb], take.roles, normal, d, cols, model.clamp, levels_out=lv)
+            lv = (lv, noise_sigma(s.positions[sa:sb]), leg_length(filt[sa:sb], take.roles))
         out.extend([lv] * (k + 1 - first))
         first = k + 1
     return out
@@ -1228,13 +1246,16 @@ def detect_stretch(take, model, plane, stages, pooled=None):
     """Labels and probabilities per frame of one stretch (or a take without breaks); stage seconds added."""
     t = [time.perf_counter()]
     s = make_samples(take)
-    filt = abf(s)
+    levels, noise, leg = (None, None, None) if pooled is None else pooled
+    filt = abf(s, noise=noise)
     filt = fill_missing(s.times, filt)
     t.append(time.perf_counter())
     normal, d = ground_plane(filt, take.roles) if plane is None else plane
     t.append(time.perf_counter())
     k = len(model.names)
-    f = features(s.times, filt, take.roles, normal, d, with_gate_columns(model.names), model.clamp, pooled)
+    f = features(
+        s.times, filt, take.roles, normal, d, with_gate_columns(model.names), model.clamp, levels, leg=leg
+    )
     t.append(time.perf_counter())
     n = len(s.times)
     h = model.decision(np.vstack([x[:, :k] for x in f]))
@@ -1276,7 +1297,7 @@ def detect(path, model, out_path, stages=None):
         ranges = list(zip([0, *breaks], [*breaks, nf], strict=True))
         offsets, rigid = stretch_offsets(take, breaks)
         planes, whole = stretch_planes(take, ranges, offsets)
-        pooled = pooled_levels(take, ranges, rigid, whole, model)
+        pooled = pooled_body(take, ranges, rigid, whole, model)
         st["ground"] = time.perf_counter() - t1
     else:
         ranges, planes, pooled = [(0, nf)], [None], [None]

@@ -43,12 +43,9 @@ pub fn analyse(take: &Take, filter: &FilterSettings) -> Result<Analysis> {
 
 /// [`analyse`], with the foot joints' floor levels taken from `pooled` where they fit the take
 /// ([`features::compute_with`]).
-fn analyse_with(
-    take: &Take,
-    filter: &FilterSettings,
-    pooled: Option<&features::FloorLevels>,
-) -> Result<Analysis> {
-    let (samples, filtered, filled, ground) = prepare(take, filter)?;
+fn analyse_with(take: &Take, filter: &FilterSettings, pooled: Option<&Pooled>) -> Result<Analysis> {
+    let (samples, filtered, filled, ground) =
+        prepare_with(take, filter, pooled.map(|p| p.noise.as_slice()))?;
     let features = features::compute_with(
         FeatureSet::All,
         &samples.times,
@@ -56,7 +53,8 @@ fn analyse_with(
         samples.n_joints,
         &take.roles,
         &ground.plane,
-        pooled,
+        pooled.map(|p| &p.levels),
+        pooled.map(|p| p.leg_m),
     );
     Ok(Analysis {
         samples,
@@ -71,14 +69,18 @@ fn analyse_with(
 /// with track breaks ([`stretch_planes`], [`stretch_grounds`]) needs no features, and computing them for the
 /// whole re-levelled take was a third of what a break added to `detect` (docs/benchmarks.md).
 fn prepare(take: &Take, filter: &FilterSettings) -> Result<(Samples, Vec<Vec3>, usize, Ground)> {
+    prepare_with(take, filter, None)
+}
+
+/// [`prepare`], with the filter's per-joint noise levels from `noise` where it holds one.
+fn prepare_with(
+    take: &Take,
+    filter: &FilterSettings,
+    noise: Option<&[Option<f64>]>,
+) -> Result<(Samples, Vec<Vec3>, usize, Ground)> {
     let samples = Samples::from_take(take);
-    // Only the joints detection reads are filtered (the `denoise` command filters all of them).
-    let used: Vec<usize> = Role::REQUIRED
-        .iter()
-        .chain([Role::Pelvis].iter())
-        .filter_map(|r| take.joint(*r))
-        .collect();
-    let mut filtered = denoise::denoise_joints(&samples, filter, Some(&used));
+    let used = filtered_joints(take);
+    let mut filtered = denoise::denoise_joints_with(&samples, filter, Some(&used), noise);
     let filled = sampling::fill_missing(&samples.times, &mut filtered, samples.n_joints);
     let gi =
         GroundInput::from_roles(&filtered, samples.n_joints, &take.roles).ok_or_else(|| {
@@ -92,6 +94,15 @@ fn prepare(take: &Take, filter: &FilterSettings) -> Result<(Samples, Vec<Vec3>, 
         })?;
     let ground = ground::ground(&gi, take.floor);
     Ok((samples, filtered, filled, ground))
+}
+
+/// The joints detection reads, which are the only ones it filters (the `denoise` command filters all of them).
+fn filtered_joints(take: &Take) -> Vec<usize> {
+    Role::REQUIRED
+        .iter()
+        .chain([Role::Pelvis].iter())
+        .filter_map(|r| take.joint(*r))
+        .collect()
 }
 
 #[derive(Clone, Debug, Default)]
@@ -262,7 +273,7 @@ pub fn detect(take: &Take, model: &Model, opts: &DetectOptions) -> Result<Detect
     }
     let whole = relevel(take, &filter)?;
     let stretches = cut_stretches(take, &whole);
-    let pooled = pooled_levels(take, &whole, &stretches);
+    let pooled = pooled_body(take, &whole, &stretches);
     let parts = stretches
         .into_iter()
         .zip(&pooled)
@@ -277,15 +288,21 @@ pub fn detect(take: &Take, model: &Model, opts: &DetectOptions) -> Result<Detect
 /// Measured per stretch, a stretch of 1-2 s may hold no stance of a foot, and its 5th-percentile level then
 /// reads a lifted foot as down (or the other way round); over the whole body's frames it is the level the take
 /// would have had without the break. A stretch none of whose own levels is near them keeps its own
-/// ([`features::POOLED_LEVEL_MATCH_M`]). Measured with a 2 m jump injected at mid-take into each of the 150
-/// real Kinect takes (tests/glitches.rs): docs/reliability.md.
-fn pooled_levels(
+/// ([`features::POOLED_LEVEL_MATCH_M`]).
+///
+/// The filter's per-joint noise levels and the leg length are the body's too, measured over the same frames
+/// (the noise on the re-levelled raw samples). Measured per stretch, a few seconds of Kinect jitter give
+/// another noise level than the whole take's, the bilateral filter then smooths the stretch differently, and
+/// the probabilities move everywhere in it, far from the break. Measured with a 2 m jump injected at mid-take
+/// into each of the 150 real Kinect takes (tests/glitches.rs): docs/reliability.md.
+fn pooled_body(
     take: &Take,
     whole: &Relevelled,
     stretches: &[(std::ops::Range<usize>, Take)],
-) -> Vec<Option<features::FloorLevels>> {
+) -> Vec<Option<Pooled>> {
     let mut out = Vec::with_capacity(stretches.len());
     let nj = take.n_joints();
+    let used = filtered_joints(take);
     let mut first = 0;
     for k in 0..stretches.len() {
         if k + 1 < stretches.len() && whole.rigid[k] {
@@ -300,13 +317,23 @@ fn pooled_levels(
                     samples.frame_to_sample[a],
                     samples.frame_to_sample[b - 1] + 1,
                 );
-                Some(features::floor_levels(
-                    &samples.times[sa..sb],
-                    &filtered[sa * nj..sb * nj],
-                    nj,
-                    &take.roles,
-                    &whole.plane,
-                ))
+                Some(Pooled {
+                    levels: features::floor_levels(
+                        &samples.times[sa..sb],
+                        &filtered[sa * nj..sb * nj],
+                        nj,
+                        &take.roles,
+                        &whole.plane,
+                    ),
+                    noise: (0..nj)
+                        .map(|j| {
+                            used.contains(&j)
+                                .then(|| denoise::noise_sigma_in(samples, j, sa..sb))
+                                .flatten()
+                        })
+                        .collect(),
+                    leg_m: features::leg_length(&filtered[sa * nj..sb * nj], nj, &take.roles),
+                })
             }
             _ => None,
         };
@@ -485,6 +512,16 @@ fn central_step(take: &Take, p: usize, a: usize, j: usize) -> Option<Vec3> {
         crate::geom::sub(pa, pb),
         crate::geom::scale(v, ta - tb),
     ))
+}
+
+/// What the stretches of one body share ([`pooled_body`]).
+#[derive(Clone, Debug)]
+struct Pooled {
+    levels: features::FloorLevels,
+    /// The filter's noise level per joint (`denoise::noise_sigma` over the body's samples), by joint index.
+    noise: Vec<Option<f64>>,
+    /// The leg length the scale-free features divide by ([`features::leg_length`]).
+    leg_m: f64,
 }
 
 /// A take with track breaks, measured once as one: each stretch's jump ([`stretch_offsets`]), the breaks the
@@ -738,7 +775,7 @@ fn detect_stretch(
     take: &Take,
     model: &Model,
     opts: &DetectOptions,
-    pooled: Option<&features::FloorLevels>,
+    pooled: Option<&Pooled>,
 ) -> Result<Detection> {
     let method = opts.method.unwrap_or(model.default_method);
     let mut filter = model.filter;
@@ -914,11 +951,33 @@ mod tests {
         );
         let filter = FilterSettings::default();
         let whole = relevel(&t, &filter).unwrap();
-        let pooled = pooled_levels(&t, &whole, &cut_stretches(&t, &whole));
+        let pooled = pooled_body(&t, &whole, &cut_stretches(&t, &whole));
         assert_eq!(pooled.len(), 2);
         let c = clean.features.levels;
-        for lv in &pooled {
-            let lv = lv.expect("one body: pooled");
+        let clean_samples = Samples::from_take(&sample());
+        for body in &pooled {
+            let body = body.as_ref().expect("one body: pooled");
+            // The filter's noise and the leg length are the whole take's too, not each stretch's own (the noise
+            // within 2 %: the mocap sample's is half a millimetre, and the triples across the break carry the
+            // jump estimate's error).
+            for j in filtered_joints(&t) {
+                let (got, want) = (
+                    body.noise[j].unwrap(),
+                    denoise::noise_sigma(&clean_samples, j).unwrap(),
+                );
+                assert!(
+                    (got - want).abs() <= 0.02 * want,
+                    "joint {j}: {got} vs {want}"
+                );
+            }
+            assert!(body.noise.iter().flatten().count() == filtered_joints(&t).len());
+            assert!(
+                (body.leg_m - clean.features.leg_m).abs() < 0.001,
+                "{} vs {}",
+                body.leg_m,
+                clean.features.leg_m
+            );
+            let lv = body.levels;
             for k in 0..2 {
                 // The take's own levels, up to the 1 cm jump estimate and the filter's edge at the break.
                 assert!((lv.toe[k] - c.toe[k]).abs() < 0.001, "{lv:?} vs {c:?}");
@@ -999,9 +1058,8 @@ mod tests {
         assert!((offsets[1][0] - mean_x).abs() < 1e-12);
         let filter = FilterSettings::default();
         let whole = relevel(&t, &filter).unwrap();
-        assert_eq!(
-            pooled_levels(&t, &whole, &cut_stretches(&t, &whole)),
-            vec![None, None]
-        );
+        assert!(pooled_body(&t, &whole, &cut_stretches(&t, &whole))
+            .iter()
+            .all(Option::is_none));
     }
 }

@@ -112,8 +112,14 @@ pub fn bilateral(
 /// per-axis average would understate it).
 /// Uses consecutive samples where the joint is present; None with fewer than 5 such triples.
 pub fn noise_sigma(s: &Samples, j: usize) -> Option<f64> {
+    noise_sigma_in(s, j, 0..s.len())
+}
+
+/// [`noise_sigma`] over the samples `range` only.
+pub fn noise_sigma_in(s: &Samples, j: usize, range: std::ops::Range<usize>) -> Option<f64> {
     let mut per_axis = [Vec::new(), Vec::new(), Vec::new()];
-    for i in 1..s.len().saturating_sub(1) {
+    let end = range.end.min(s.len());
+    for i in range.start + 1..end.saturating_sub(1) {
         let (a, b, c) = (s.pos(i - 1, j), s.pos(i, j), s.pos(i + 1, j));
         if geom::is_present(a) && geom::is_present(b) && geom::is_present(c) {
             for k in 0..3 {
@@ -164,6 +170,18 @@ pub fn denoise(s: &Samples, settings: &FilterSettings) -> Vec<Vec3> {
 /// skeleton's 20-32 joints; the abf-paper mode still computes its per-frame sigma_t from every joint, as the
 /// paper defines it.
 pub fn denoise_joints(s: &Samples, settings: &FilterSettings, only: Option<&[usize]>) -> Vec<Vec3> {
+    denoise_joints_with(s, settings, only, None)
+}
+
+/// [`denoise_joints`], with the robust mode's per-joint noise levels taken from `noise` where it holds one
+/// (indexed by joint): a stretch between track breaks filters with the noise measured over every stretch of
+/// its body (`pipeline::pooled_body`).
+pub fn denoise_joints_with(
+    s: &Samples,
+    settings: &FilterSettings,
+    only: Option<&[usize]>,
+    noise: Option<&[Option<f64>]>,
+) -> Vec<Vec3> {
     let nj = s.n_joints;
     let n = s.len();
     let mut out = s.positions.clone();
@@ -197,7 +215,11 @@ pub fn denoise_joints(s: &Samples, settings: &FilterSettings, only: Option<&[usi
     let sigmas = |j: usize| -> (f64, f64) {
         let sn = match paper_sigma {
             Some(sn) => sn,
-            None => noise_sigma(s, j).unwrap_or(0.01).max(0.001),
+            None => noise
+                .and_then(|v| v.get(j).copied().flatten())
+                .or_else(|| noise_sigma(s, j))
+                .unwrap_or(0.01)
+                .max(0.001),
         };
         (2.0 * sn, sn)
     };

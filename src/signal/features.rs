@@ -329,11 +329,31 @@ pub fn compute(
     roles: &RoleMap,
     plane: &Plane,
 ) -> Features {
-    compute_with(set, times, positions, n_joints, roles, plane, None)
+    compute_with(set, times, positions, n_joints, roles, plane, None, None)
+}
+
+/// The take's leg length (hip-knee plus knee-ankle, the median over samples and both legs; 0.8 when the roles
+/// give no leg): what the scale-free features divide by.
+pub fn leg_length(positions: &[Vec3], n_joints: usize, roles: &RoleMap) -> f64 {
+    let get = |r: Role| roles.get(r).unwrap_or(0);
+    let n = positions.len() / n_joints.max(1);
+    let p = |i: usize, j: usize| positions[i * n_joints + j];
+    let mut legs: Vec<f64> = Vec::with_capacity(2 * n);
+    for (hip, knee, ankle) in [
+        (Role::LeftHip, Role::LeftKnee, Role::LeftAnkle),
+        (Role::RightHip, Role::RightKnee, Role::RightAnkle),
+    ] {
+        let (h, k, a) = (get(hip), get(knee), get(ankle));
+        for i in 0..n {
+            legs.push(geom::dist(p(i, h), p(i, k)) + geom::dist(p(i, k), p(i, a)));
+        }
+    }
+    geom::median(&mut legs).filter(|l| *l > 1e-3).unwrap_or(0.8)
 }
 
 /// [`compute`], with the foot joints' floor levels taken from `pooled` when one of the take's own lies within
-/// [`POOLED_LEVEL_MATCH_M`] of it.
+/// [`POOLED_LEVEL_MATCH_M`] of it, and the leg length from `leg` when given.
+#[allow(clippy::too_many_arguments)]
 pub fn compute_with(
     set: FeatureSet,
     times: &[f64],
@@ -342,6 +362,7 @@ pub fn compute_with(
     roles: &RoleMap,
     plane: &Plane,
     pooled: Option<&FloorLevels>,
+    leg: Option<f64>,
 ) -> Features {
     let n = times.len();
     let get = |r: Role| roles.get(r).unwrap_or(0);
@@ -364,16 +385,7 @@ pub fn compute_with(
     let up = plane.normal;
     let traj = |j: usize| -> Vec<Vec3> { (0..n).map(|i| p(i, j)).collect() };
 
-    // Leg length (median over samples and both legs) for scale-free features.
-    let mut legs: Vec<f64> = Vec::with_capacity(2 * n);
-    for f in &feet {
-        for i in 0..n {
-            legs.push(
-                geom::dist(p(i, f.hip), p(i, f.knee)) + geom::dist(p(i, f.knee), p(i, f.ankle)),
-            );
-        }
-    }
-    let leg = geom::median(&mut legs).filter(|l| *l > 1e-3).unwrap_or(0.8);
+    let leg = leg.unwrap_or_else(|| leg_length(&positions[..n * n_joints], n_joints, roles));
 
     let toe_h: Vec<Vec<f64>> = feet
         .iter()
