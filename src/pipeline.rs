@@ -10,7 +10,8 @@
 //! and run exactly the code they always ran. Each stretch gets its own floor plane, the floor fitted once on
 //! the take with every stretch moved back by its jump and moved with each stretch (`stretch_planes`): a
 //! re-centred sensor moves the floor with the body. What the stretches of one body share across a rigid jump
-//! is measured there too and handed in: their per-joint floor levels (`pooled_levels`).
+//! is measured there too and handed in: their per-joint floor levels, the filter's per-joint noise levels and
+//! the leg length (`pooled_body`).
 
 use crate::detect::classify::{self, Method};
 use crate::detect::segments::{self, SegmentSettings, Span};

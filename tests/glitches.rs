@@ -332,10 +332,12 @@ fn check_kind(g: Glitch, takes: &[PathBuf]) {
     // with the pair decoder of issue 17 (the default model's smoothing since), whose flight evidence reads the
     // pelvis's vertical motion, they are 94.96 % (scrambled, a kick), 66.67 % (jump) and 63.76 % (zeros), both
     // on a child's jumping take where the glitch moves the decoder's flight context. Since the stretches of one
-    // body share their floor levels (pipeline::pooled_levels) the jump keeps 98.77 %, worst 73.23 %, 9 takes
+    // body share their floor levels (pipeline::pooled_body) the jump keeps 98.77 %, worst 73.23 %, 9 takes
     // under 95 %, and since the jump is measured from both sides of the break (pipeline::central_step)
-    // 98.96 %, the same worst, 5 takes under 95 % (docs/reliability.md). The floors asserted here are those
-    // measured worst with a margin, so a regression still fails; the per-take target is not met.
+    // 98.96 %, the same worst, 5 takes under 95 %, and since they share the filter's noise levels and the leg
+    // length too (pipeline::pooled_body) 99.34 %, worst 72.22 %, 3 takes under 95 % (docs/reliability.md). The
+    // floors asserted here are those measured worst with a margin, so a regression still fails; the per-take
+    // target is not met.
     assert!(
         same as f64 >= 0.95 * all as f64,
         "{g:?}: labels away from the glitch equal on {same} of {all} frame-feet"
@@ -427,7 +429,7 @@ fn semicolon_and_tab_copies_of_real_takes_detect_byte_identically() {
 
 #[test]
 fn a_rigid_jump_keeps_the_whole_takes_floor_levels() {
-    // Issue 18 / pipeline::pooled_levels: the stretches of one body moved by a jump are measured against the
+    // Issue 18 / pipeline::pooled_body: the stretches of one body moved by a jump are measured against the
     // floor levels of all its frames, the levels the take has without the jump (a switch to another body:
     // the unit tests in src/pipeline.rs). Runs on the bundled sample, so it never skips.
     let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/sample/cmu_02_01_walk.bvh");

@@ -190,7 +190,7 @@ impl FloorLevels {
 
 /// How near one of a take's own floor levels must lie to the levels given to [`compute_with`] for those to be
 /// used instead, all four (m). A stretch between track breaks is measured against the levels of the whole body
-/// it belongs to (`pipeline::pooled_levels`). Of one body, one foot may be lifted through a whole 1-2 s
+/// it belongs to (`pipeline::pooled_body`). Of one body, one foot may be lifted through a whole 1-2 s
 /// stretch and read a level far up, which the pooled levels put right; the other foot still stands, and its
 /// level matches. When no joint's matches, the floor did not move with the body at the break, and the stretch
 /// keeps its own: UCalgary sub5 Run6's second stretch, the same walker after a re-centred sensor, sits
