@@ -42,7 +42,8 @@ pub fn analyse(take: &Take, filter: &FilterSettings) -> Result<Analysis> {
     analyse_with(take, filter, None)
 }
 
-/// [`analyse`], with the foot joints' floor levels taken from `pooled` where they fit the take
+/// [`analyse`] of one stretch, with what its body shares from `pooled` ([`pooled_body`]): the filter's
+/// per-joint noise levels, the leg length, and the foot joints' floor levels where they fit the stretch
 /// ([`features::compute_with`]).
 fn analyse_with(take: &Take, filter: &FilterSettings, pooled: Option<&Pooled>) -> Result<Analysis> {
     let (samples, filtered, filled, ground) =
@@ -326,13 +327,13 @@ fn pooled_body(
                         &take.roles,
                         &whole.plane,
                     ),
-                    noise: (0..nj)
-                        .map(|j| {
-                            used.contains(&j)
-                                .then(|| denoise::noise_sigma_in(samples, j, sa..sb))
-                                .flatten()
-                        })
-                        .collect(),
+                    noise: {
+                        let mut noise = vec![None; nj];
+                        for &j in &used {
+                            noise[j] = denoise::noise_sigma_in(samples, j, sa..sb);
+                        }
+                        noise
+                    },
                     leg_m: features::leg_length(&filtered[sa * nj..sb * nj], nj, &take.roles),
                 })
             }
