@@ -10,7 +10,9 @@
 //!   ramp BLO-BHI g; BHI 0 = no ballistic evidence; LO `inf` = no lift evidence), optionally `@CTX@CLO@FC`:
 //!   flight context +-CTX s with cost CLO there, and the lifted-foot cost FC (unset: 0, no context, no lifted-
 //!   foot cost), `@CL` the clear-lift cost (unset: the shipped 4; `@0` is the decoder before it) and `@BML`
-//!   the ballistic evidence's lowest-joint height (unset: the shipped 0.02 m). Default:
+//!   the ballistic evidence's lowest-joint height (unset: the shipped 0.02 m), `@RS@RV` the rise a fall
+//!   needs (the pelvis rising at RV m/s within RS s before; unset: the shipped 0.5 s, 0.3 m/s; `@0@0`: no
+//!   rise needed, the decoder before it). Default:
 //!   the shipped HMM,
 //!   the pair decoder without flight evidence and with the default evidence.
 //! * `FP_TAG`: the cache tag (change it with the training recipe).
@@ -69,6 +71,14 @@ fn decoders() -> Vec<(String, Row)> {
                             .get(12)
                             .map(|v| v.parse().unwrap())
                             .unwrap_or(SupportSettings::default().ballistic_min_lift_m),
+                        ballistic_rise_s: p
+                            .get(13)
+                            .map(|v| v.parse().unwrap())
+                            .unwrap_or(SupportSettings::default().ballistic_rise_s),
+                        ballistic_rise_mps: p
+                            .get(14)
+                            .map(|v| v.parse().unwrap())
+                            .unwrap_or(SupportSettings::default().ballistic_rise_mps),
                         ..Default::default()
                     }),
                 ),

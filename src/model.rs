@@ -262,6 +262,8 @@ impl Model {
             && ok(sp.ballistic_hi_g)
             && ok(sp.ballistic_h_s)
             && ok(sp.ballistic_min_lift_m)
+            && ok(sp.ballistic_rise_s)
+            && ok(sp.ballistic_rise_mps)
             && ok(sp.context_s)
             && ok(sp.flight_context_cost)
             && ok(sp.foot_lift_cost)

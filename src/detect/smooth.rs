@@ -70,6 +70,15 @@ pub struct SupportSettings {
     pub ballistic_hi_g: f64,
     pub ballistic_h_s: f64,
     pub ballistic_min_lift_m: f64,
+    /// A body falls ballistically only after it was launched: ballistic evidence also needs the pelvis to have
+    /// risen at `ballistic_rise_mps` or faster (central difference over +-`ballistic_h_s`) within the
+    /// `ballistic_rise_s` before the sample. A Kinect skeleton that snaps down when tracking settles (the
+    /// pelvis 5 cm lower from one frame to the next, flat before and after) reads as a fall of about 1 g for a
+    /// sample; without the rise it opened a flight context at the start of real walks and left the walker
+    /// unsupported for half a second (docs/evaluation.md, "A fall needs a rise"). `ballistic_rise_s` 0
+    /// switches the gate off.
+    pub ballistic_rise_s: f64,
+    pub ballistic_rise_mps: f64,
     /// Flight context: a sample within +-`context_s` of one with evidence 0.5 or more is in a stretch where
     /// flight happens (a run, a jump, a hop); there "neither" costs `flight_context_cost * (1 - evidence)`,
     /// elsewhere always `unsupported_cost`. A walker's noisy foot heights then never open a gap, and a runner's
@@ -96,7 +105,9 @@ impl Default for SupportSettings {
     fn default() -> Self {
         // Chosen with examples/contact.rs on the protocol's data (docs/evaluation.md, "Issue 17: both feet decoded together"): lift
         // evidence off (a Kinect v2 walker reads all four foot joints over 5 cm on 5-13 % of frames in the good
-        // range, and lift evidence let those frames go unsupported), ballistic evidence at 0.6-0.9 g.
+        // range, and lift evidence let those frames go unsupported), ballistic evidence at 0.6-0.9 g after a
+        // rise of 0.3 m/s within 0.5 s (docs/evaluation.md, "A fall needs a rise": 0.3 keeps every flight
+        // of the runs, jumps and hops, 0.4 loses some of a slow jog's).
         SupportSettings {
             unsupported_cost: 12.0,
             lift_lo_m: 0.0,
@@ -105,6 +116,8 @@ impl Default for SupportSettings {
             ballistic_hi_g: 0.9,
             ballistic_h_s: 0.067,
             ballistic_min_lift_m: 0.02,
+            ballistic_rise_s: 0.5,
+            ballistic_rise_mps: 0.3,
             context_s: 0.5,
             flight_context_cost: 1.0,
             foot_lift_cost: 8.0,
@@ -126,6 +139,8 @@ pub const NO_FLIGHT_EVIDENCE: SupportSettings = SupportSettings {
     ballistic_hi_g: 0.0,
     ballistic_h_s: 0.067,
     ballistic_min_lift_m: 0.02,
+    ballistic_rise_s: 0.0,
+    ballistic_rise_mps: 0.0,
     context_s: 0.0,
     flight_context_cost: 12.0,
     foot_lift_cost: 8.0,

@@ -55,6 +55,7 @@ pub fn flight_evidence(
     } else {
         vec![f64::NAN; n]
     };
+    let rose = rose_before(pelvis, times, s);
     (0..n)
         .map(|i| {
             let lift = if s.lift_hi_m > 0.0 {
@@ -62,7 +63,7 @@ pub fn flight_evidence(
             } else {
                 0.0
             };
-            let fall = if low[i] >= s.ballistic_min_lift_m {
+            let fall = if low[i] >= s.ballistic_min_lift_m && rose[i] {
                 ramp(-accel[i] / G, s.ballistic_lo_g, s.ballistic_hi_g)
             } else {
                 0.0
@@ -72,22 +73,63 @@ pub fn flight_evidence(
         .collect()
 }
 
+/// Per sample, whether the pelvis rose at [`SupportSettings::ballistic_rise_mps`] or faster at some sample
+/// within [`SupportSettings::ballistic_rise_s`] before it (that sample included); all true with the gate off
+/// or without a pelvis.
+fn rose_before(pelvis: &[f64], times: &[f64], s: &SupportSettings) -> Vec<bool> {
+    let n = times.len();
+    if s.ballistic_rise_s <= 0.0 || pelvis.len() != n {
+        return vec![true; n];
+    }
+    let v = vertical_velocity(pelvis, times, s.ballistic_h_s);
+    let mut out = vec![false; n];
+    // The latest sample at or before i that rose fast enough (a sweep, so the gate is linear in n).
+    let mut last = f64::NEG_INFINITY;
+    for i in 0..n {
+        if v[i] >= s.ballistic_rise_mps {
+            last = times[i];
+        }
+        out[i] = times[i] - last <= s.ballistic_rise_s;
+    }
+    out
+}
+
+/// `y` interpolated at time `t`, or `None` outside the samples' span.
+fn value_at(y: &[f64], times: &[f64], t: f64) -> Option<f64> {
+    let n = y.len();
+    if n == 0 || t < times[0] || t > times[n - 1] {
+        return None;
+    }
+    let j = times.partition_point(|&x| x < t).min(n - 1);
+    if j == 0 {
+        return Some(y[0]);
+    }
+    let (t0, t1) = (times[j - 1], times[j]);
+    let w = if t1 > t0 { (t - t0) / (t1 - t0) } else { 1.0 };
+    Some(y[j - 1] + w * (y[j] - y[j - 1]))
+}
+
+/// First derivative of `y` at each sample, from the values interpolated at t - h and t + h (NaN at the
+/// stretch's ends).
+pub fn vertical_velocity(y: &[f64], times: &[f64], h: f64) -> Vec<f64> {
+    (0..y.len())
+        .map(|i| {
+            match (
+                value_at(y, times, times[i] - h),
+                value_at(y, times, times[i] + h),
+            ) {
+                (Some(a), Some(b)) if h > 0.0 => (b - a) / (2.0 * h),
+                _ => f64::NAN,
+            }
+        })
+        .collect()
+}
+
 /// Second derivative of `y` at each sample, from the values interpolated at t - h and t + h (held at the
 /// stretch's ends, where it is NaN).
 pub fn vertical_accel(y: &[f64], times: &[f64], h: f64) -> Vec<f64> {
     let n = y.len();
-    let at = |t: f64| -> Option<f64> {
-        if n == 0 || t < times[0] || t > times[n - 1] {
-            return None;
-        }
-        let j = times.partition_point(|&x| x < t).min(n - 1);
-        if j == 0 {
-            return Some(y[0]);
-        }
-        let (t0, t1) = (times[j - 1], times[j]);
-        let w = if t1 > t0 { (t - t0) / (t1 - t0) } else { 1.0 };
-        Some(y[j - 1] + w * (y[j] - y[j - 1]))
-    };
+    let at = |t: f64| value_at(y, times, t);
     (0..n)
         .map(|i| match (at(times[i] - h), at(times[i] + h)) {
             (Some(a), Some(b)) if h > 0.0 => (a - 2.0 * y[i] + b) / (h * h),
@@ -339,13 +381,39 @@ mod tests {
         assert!(e.iter().all(|v| *v == 0.0));
         let e = flight_evidence([&up, &down], [&up, &down], &[], &t, &s);
         assert!(e.iter().all(|v| *v == 0.0));
-        // A pelvis in free fall with both feet 3 cm up: ballistic evidence only.
+        // A pelvis launched upward at 2 m/s and then in free fall, both feet 3 cm up: ballistic evidence only.
         let low = vec![0.03; n];
-        let pel: Vec<f64> = t.iter().map(|x| 1.0 - 0.5 * G * x * x).collect();
+        let pel: Vec<f64> = t.iter().map(|x| 1.0 + 2.0 * x - 0.5 * G * x * x).collect();
         let e = flight_evidence([&low, &low], [&low, &low], &pel, &t, &s);
         assert!(e[5..25].iter().all(|v| *v > 0.99), "{e:?}");
         let e = flight_evidence([&down, &down], [&down, &down], &pel, &t, &s);
         assert!(e.iter().all(|v| *v == 0.0));
+        // The same fall without the launch (a body that was never seen to rise) is no evidence of flight.
+        let dropped: Vec<f64> = t.iter().map(|x| 1.0 - 0.5 * G * x * x).collect();
+        let e = flight_evidence([&low, &low], [&low, &low], &dropped, &t, &s);
+        assert!(e.iter().all(|v| *v == 0.0), "{e:?}");
+    }
+
+    #[test]
+    fn a_skeleton_that_snaps_down_is_no_evidence_of_flight() {
+        // What Kinect does when tracking settles (UCalgary subject4 Run6's first frames): the pelvis flat,
+        // then 5 cm lower from one frame to the next, then flat; the feet read far up.
+        let n = 30;
+        let t = times(n);
+        let up = vec![0.3; n];
+        let pel: Vec<f64> = (0..n).map(|i| if i < 15 { 1.0 } else { 0.95 }).collect();
+        let s = SupportSettings::default();
+        let e = flight_evidence([&up, &up], [&up, &up], &pel, &t, &s);
+        assert!(e.iter().all(|v| *v == 0.0), "{e:?}");
+        // Without the rise gate the snap reads as a fall of about 1 g, and opens a flight context.
+        let ungated = SupportSettings {
+            ballistic_rise_s: 0.0,
+            ..s
+        };
+        let e = flight_evidence([&up, &up], [&up, &up], &pel, &t, &ungated);
+        assert!(e.iter().any(|v| *v >= 0.5), "{e:?}");
+        let c = unsupported_costs(&e, &t, &ungated);
+        assert!(c[..30].iter().all(|v| *v <= s.flight_context_cost), "{c:?}");
     }
 
     #[test]
