@@ -547,3 +547,47 @@ fn real_truth_after_a_body_switch_uses_the_stretch_floor() {
     // The stretch before the switch still has truth to score.
     assert!(truth[0][..506].iter().filter(|v| v.is_some()).count() > 100);
 }
+
+/// UCalgary subject4 Run6 starts the way Kinect v2 starts to track: its first four frames hold the feet 15-45 cm
+/// up, then the whole skeleton snaps down (the pelvis 4.6 cm lower from frame 3 to frame 4, flat before and
+/// after). Read as a fall, that step opened a flight context and left the walker with no foot planted through
+/// frame 12; a fall is evidence of flight only after the pelvis rose (`SupportSettings::ballistic_rise_s`), so
+/// the left foot, on the floor from frame 4 (the support rule's truth there), carries the walker.
+#[test]
+fn a_skeleton_that_snaps_down_as_tracking_starts_leaves_the_walker_supported() {
+    let Some(root) = data_dir() else { return };
+    let p =
+        root.join("kinect_v2/ucalgary/sub4/Run6/subject4_Seq_6_Gen_M_GeometricPositions_AL.csv");
+    if !p.is_file() {
+        eprintln!("skipping: {} not found", p.display());
+        return;
+    }
+    let t = take::read(&p, &Default::default()).unwrap();
+    // The snap this test is about, measured on the file's own pelvis (SpineBase) heights along the skeleton's up.
+    let pel = t.joint(Role::Pelvis).unwrap();
+    let nj = t.joint_names.len();
+    let h = |f: usize| t.positions[f * nj + pel][1];
+    assert!(h(3) - h(4) > 0.03 && (h(2) - h(3)).abs() < 0.01 && (h(4) - h(5)).abs() < 0.01);
+    let model = Model::embedded().unwrap();
+    let det = pipeline::detect(&t, &model, &DetectOptions::default()).unwrap();
+    let truth =
+        footplant::eval::real_kinect_truth(&t, footplant::eval::RealProtocol::for_name("subject4"))
+            .unwrap();
+    for f in 4..=12 {
+        assert!(
+            det.labels[0][f] || det.labels[1][f],
+            "frame {f}: no foot planted"
+        );
+        if truth[0][f] == Some(true) {
+            assert!(
+                det.labels[0][f],
+                "frame {f}: the truth's supporting left foot is not planted"
+            );
+        }
+    }
+    // Without the rise gate the same take is left unsupported there: the test measures the gate, not the take.
+    let mut old = model.clone();
+    old.smoothing.support.ballistic_rise_s = 0.0;
+    let det = pipeline::detect(&t, &old, &DetectOptions::default()).unwrap();
+    assert!((4..=12).any(|f| !det.labels[0][f] && !det.labels[1][f]));
+}
