@@ -573,12 +573,12 @@ fn a_skeleton_that_snaps_down_as_tracking_starts_leaves_the_walker_supported() {
     let truth =
         footplant::eval::real_kinect_truth(&t, footplant::eval::RealProtocol::for_name("subject4"))
             .unwrap();
-    for f in 4..=12 {
+    for (f, left_truth) in truth[0].iter().enumerate().take(13).skip(4) {
         assert!(
             det.labels[0][f] || det.labels[1][f],
             "frame {f}: no foot planted"
         );
-        if truth[0][f] == Some(true) {
+        if *left_truth == Some(true) {
             assert!(
                 det.labels[0][f],
                 "frame {f}: the truth's supporting left foot is not planted"
