@@ -267,15 +267,15 @@ pub fn quantile(v: &[f64], q: f64) -> f64 {
 
 /// Issue 17's decoder measurements with the quick harness (examples/contact.rs), written into the report after
 /// the ablations' lead-in so that a rerun of the protocol keeps them; docs/evaluation.md carries the same text.
-pub const MEASURED: &str = "## Issue 17: both feet decoded together (measured with examples/contact.rs)
+pub const MEASURED: &str = r#"## Issue 17: both feet decoded together (measured with examples/contact.rs)
 
-The issue 17 tracks (`src/eval/contact.rs`; `footplant eval --protocol` writes them for every method in \"Issue 17 tracks: contact\" when it is rerun) measured with the quick harness `examples/contact.rs`: the protocol's clips, copies, seeds and folds, the shipped recipe's SVM (CMU by held-out subject folds, Bandai and real Kinect with the all-CMU model), every decoder scored on the same models. Command, from the repository root (models are cached in /tmp, so a second list of decoders takes under a minute):
+The issue 17 tracks (`src/eval/contact.rs`; `footplant eval --protocol` writes them for every method in "Issue 17 tracks: contact" when it is rerun) measured with the quick harness `examples/contact.rs`: the protocol's clips, copies, seeds and folds, the shipped recipe's SVM (CMU by held-out subject folds, Bandai and real Kinect with the all-CMU model), every decoder scored on the same models. Command, from the repository root (models are cached in /tmp, so a second list of decoders takes under a minute):
 
 ```sh
-DECODERS=\"h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8\" FP_MOTION=1 nice -n 10 cargo run --release --example contact
+DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -n 10 cargo run --release --example contact
 ```
 
-`h@S@T` is the per-foot HMM (shipped before issue 17); `p@S@T@C@LO@HI@BLO@BHI@CTX@CLO@FC` the pair decoder (`src/detect/support.rs`): \"neither foot planted\" costs C per sample; flight evidence from all four foot joints above LO-HI metres (`inf`: off) and from the pelvis's vertical acceleration below -BLO to -BHI g (BHI 0: off); within CTX seconds of a sample with evidence (a flight context) \"neither\" costs only CLO x (1 - evidence); a foot whose lower joint is 5-10 cm up costs FC more as planted. *Walking*: real Kinect v2 walks (UCalgary walks and limps, the Khokhlova walk), 4,169 frames with the pelvis 1.5-4 m from the sensor, share with at least one foot planted. *Slide*: the supporting toe's largest horizontal travel over each of the 30 single-support stretches of the real walks' truth after `lock` with the decoder's plants, 90th percentile (the median is 0.0 cm for every decoder; the input's own toe travels 2.0 cm median, 25.6 cm 90th percentile). *Unambiguous*: issue 17's ruling 3 (CMU 26,595 of 36,306 pairs, Bandai 7,601 of 8,988) and the real protocol's frames (8,519 pairs). *Flight*: runs, jumps and hops, the share of the unambiguous frames with both feet off the floor detected with neither foot planted.
+`h@S@T` is the per-foot HMM (shipped before issue 17); `p@S@T@C@LO@HI@BLO@BHI@CTX@CLO@FC` the pair decoder (`src/detect/support.rs`): "neither foot planted" costs C per sample; flight evidence from all four foot joints above LO-HI metres (`inf`: off) and from the pelvis's vertical acceleration below -BLO to -BHI g (BHI 0: off); within CTX seconds of a sample with evidence (a flight context) "neither" costs only CLO x (1 - evidence); a foot whose lower joint is 5-10 cm up costs FC more as planted. *Walking*: real Kinect v2 walks (UCalgary walks and limps, the Khokhlova walk), 4,169 frames with the pelvis 1.5-4 m from the sensor, share with at least one foot planted. *Slide*: the supporting toe's largest horizontal travel over each of the 30 single-support stretches of the real walks' truth after `lock` with the decoder's plants, 90th percentile (the median is 0.0 cm for every decoder; the input's own toe travels 2.0 cm median, 25.6 cm 90th percentile). *Unambiguous*: issue 17's ruling 3 (CMU 26,595 of 36,306 pairs, Bandai 7,601 of 8,988) and the real protocol's frames (8,519 pairs). *Flight*: runs, jumps and hops, the share of the unambiguous frames with both feet off the floor detected with neither foot planted.
 
 | decoder | walking | slide p90 (cm) | real unambiguous | CMU unambiguous | Bandai unambiguous | flight kept CMU / Bandai / real | all frames CMU / Bandai / real |
 |---|---|---|---|---|---|---|---|
@@ -301,19 +301,19 @@ DECODERS=\"h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8\" FP_MOTION=1 nice
   counts). The table above was measured on the issue-17 branch (commit 64108a2), before the track breaks of
   issue 18. On the merged code the real-Kinect truth was first judged on the whole take while detection ran
   per stretch, and the two takes with a body switch (UTKinect s03_e01, UCalgary sub5 Run6) had 279 of their
-  pairs counted as errors (254 and 25, nearly all \"planted\" against a truth of lifted):
+  pairs counted as errors (254 and 25, nearly all "planted" against a truth of lifted):
   real unambiguous fell to 95.73 % for a reason in the truth, not in the detector (`src/eval/mod.rs`,
   `real_kinect_truth`, now judges each stretch with its own floor, as detection does). With that fixed, the
   shipped recipe: walking **97.73 %**, slide p90 16.4 cm, real unambiguous **98.82 %** (8,159 pairs; 8,519 before issue 18 masked implausible frames and split the two takes), CMU
   unambiguous **97.38 %**, Bandai **96.96 %**, flights kept CMU / Bandai / real 95.29 / 99.59 / 100 %; all
   frames 91.73 / 92.66 / 98.82 %. The embedded `models/default.json` itself, scored on the same real and
   Bandai sets: real 98.77 %, Bandai 96.96 %, walking 97.68 %.
-  `DECODERS=\"p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8\" FP_TAG=base FP_MOTION=1 cargo run --release --example contact`
+  `DECODERS="p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_TAG=base FP_MOTION=1 cargo run --release --example contact`
 * **Training for contact** (`src/train/contact_labels.rs`: the reference rule plus the support rule on clips
   without flight; `src/simulate/slips.rs`: the stance slips calibrated on half the real subjects, on
   single-support frames, labels kept planted), measured on 2026-12-22 on the merged code with the per-stretch
   truth, shipped decoder, same folds, copies and seeds:
-  `DECODERS=\"p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8\" FP_LABELS=contact FP_SLIPS=1 FP_TAG=contact_slips FP_MOTION=1 nice -n 10 cargo run --release --example contact`
+  `DECODERS="p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_LABELS=contact FP_SLIPS=1 FP_TAG=contact_slips FP_MOTION=1 nice -n 10 cargo run --release --example contact`
   (five models, about 5 minutes on one free core). Against the rerun of the shipped recipe above: walking
   97.92 % (+0.19), slide p90 16.4 cm (0), real unambiguous 98.64 % (-0.18), CMU unambiguous 97.29 % (-0.09),
   Bandai 96.62 % (-0.34), flights kept CMU / Bandai / real 94.69 / 99.59 / 100 % (-0.60 / 0 / 0). By real
@@ -345,19 +345,19 @@ DECODERS=\"h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8\" FP_MOTION=1 nice
   before this paragraph made 96 errors on 8,159 pairs (98.82 %):
   * 51 on frames whose truth has **both feet clearly lifted** (toe and ankle over 10 cm, unfiltered), where the
     decoder planted one (29 on UTKinect, 24 on the UCalgary walks, 3 on the Kinect v2 walk). The decoder already
-    says \"neither\" on 1,633 of the 1,684 such pairs of the takes without flight; the 51 are short spans inside a
+    says "neither" on 1,633 of the 1,684 such pairs of the takes without flight; the 51 are short spans inside a
     plant, where the lifted-foot cost (8) and the foot's emission stayed under the unsupported cost (12) once the
     switch costs were added. Only 66 of the walking track's 4,139 frames carry such a truth, so the walking and
     the unambiguous targets do not contradict each other there.
-  * 30 on **support-rule frames decoded \"neither\"** (one foot clearly up, the other within 5 cm): a flight
+  * 30 on **support-rule frames decoded "neither"** (one foot clearly up, the other within 5 cm): a flight
     context opened by the pelvis (kicks, the first frames of a take) with a supporting foot the sensor reads at
     0.1-3 m/s (11 Kinder-Gator, 12 UCalgary, 5 UTKinect, 2 Kinect v2 walk).
-  * 4 on the first frames of a \"raise your hand\" take (all planted by its protocol; the right foot read 5-8 cm
+  * 4 on the first frames of a "raise your hand" take (all planted by its protocol; the right foot read 5-8 cm
     up), 11 others where the decoder planted the wrong foot.
 * **Shipped from it: a clearly lifted foot costs as much as no support.** `SupportSettings::clear_lift_cost`:
   on top of the lifted-foot cost (8 over 5-10 cm of the foot's lower joint) a second ramp adds 4 from 10 to
   15 cm, so a foot whose toe and ankle both read 15 cm up costs the full unsupported cost as planted. Same
-  models, folds, copies and seeds (`DECODERS=\"p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8@0,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8\"`,
+  models, folds, copies and seeds (`DECODERS="p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8@0,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8"`,
   the trailing `@0` is the decoder before):
 
   | decoder | walking | slide p90 (cm) | real unambiguous | CMU unambiguous | Bandai unambiguous | flight kept CMU / Bandai / real | all frames CMU / Bandai / real |
@@ -374,19 +374,20 @@ DECODERS=\"h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8\" FP_MOTION=1 nice
   Bandai walk 93.59 -> 93.48. The physical track is unchanged (93.35 %, every subject the same; `footplant eval
   --physical`), and so are the glitch checks of issue 18 (`cargo test --release --test glitches`: 99.81 / 98.77 /
   99.17 %, the same takes under 95 %).
-* **Measured and not shipped, against the 30 \"neither\" errors: a standing foot closes the flight context.**
-  Where a foot's toe and ankle both read under G over their levels, \"neither\" costs the full 12 even in a flight
+* **Measured and not shipped, against the 30 "neither" errors: a standing foot closes the flight context.**
+  Where a foot's toe and ankle both read under G over their levels, "neither" costs the full 12 even in a flight
   context. G = 3 / 4 / 5 cm: real 99.04 / 99.08 / 99.11 %, but CMU flights kept 93.36 / 91.55 / 89.37 % and
   Bandai's 89.84 / 86.18 / 82.52 % (a runner's trailing foot reads that low on the noisy copies); only where that
   foot is also slower than 1 m/s: real 98.88 %, flights 94.81 / 98.78 %; 0.5 m/s: 98.85 %, 94.81 / 99.59 %. The
   supporting foot the sensor slides reads as fast as a runner's, so the gate cannot tell them apart.
-* **Where the real target stands:** 99.03 % against 99.3 %, 79 errors where 57 would meet it. 35 are frames
+* **Where the real target stands:** 99.03 % against 99.3 %, 79 errors where 57 would meet it (99.11 %, 73
+  errors, since "A fall needs a rise" below). 35 are frames
   with both feet read clearly up (the decoder planted the lower one, whose filtered joint reads under 10 cm
   while the truth's unfiltered 5-frame median reads over), 30 the flight-context gaps above.
 * **The CMU copies' errors, the same way** (`FP_ERRORS=all`): 691 on 26,595 unambiguous pairs (97.40 %). 382
   are frames whose clean-clip truth has both feet unplanted where the decoder planted one: 127 on 14_27 (sitting
   on a high stool, feet on its rung: the body rests on the stool, and the decoder, which reads flight only from a
-  ballistic pelvis, has no evidence for \"neither\"), 50 on the uneven terrain, 44 on the dance, 30 on the boxing,
+  ballistic pelvis, has no evidence for "neither"), 50 on the uneven terrain, 44 on the dance, 30 on the boxing,
   19 on the stairs (a foot on a step is over the floor level). 118 have both feet planted where the truth lifts
   one, 51 are flight-context gaps like the real takes' and 140 the wrong foot or a late edge. Over the clips
   without flight the decoder already agrees with 5,219 of the 5,562 both-unplanted pairs.
@@ -395,7 +396,141 @@ DECODERS=\"h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8\" FP_MOTION=1 nice
   `@BML`): real 99.12 / 99.15 / 99.18 %, CMU 97.39 / 97.20 / 96.80 %, Bandai 96.93 / 96.68 / 96.82 %, flights
   kept on CMU 95.17 / 93.96 / 93.12 % and on Bandai 99.59 / 95.93 / 95.53 % (walking 97.63-97.68 %). At 3 cm it
   buys 7 real pairs with CMU flights, a target already missed, moving further away.
-";
+* **The flight context's cost, and a seat, probed** (2026-12-23, the command above with several decoders). Inside
+  a flight context "neither" costs CLO x (1 - evidence), CLO 1 shipped: CLO 2 / 3 / 5 give real unambiguous
+  99.03 / 99.07 / 99.18 %, CMU 97.27 / 97.07 / 96.80 %, Bandai 97.26 / 97.22 / 97.07 %, CMU flights kept
+  94.57 / 92.03 / 90.34 %; a 0.3 s context at CLO 2: real 99.09 %, CMU 97.05 %, Bandai 97.47 %, CMU flights
+  93.48 %. Each point the real track gains costs CMU's flights. CMU 14_27 (sitting on a high stool, 127 of CMU's
+  691 errors) would need evidence of a seat; its pelvis reads 0.92-1.10 leg lengths over the floor through the
+  clip (pelvis height over the fitted floor, divided by the take's leg length, on the clean BVH), where most
+  walking and running clips' medians are 1.08-1.14 (1.03 for an exaggerated stride), so pelvis height cannot tell that seat from standing. Not
+  built.
+* **Bandai's errors are not the copies' impossible depths** (2026-12-23). Bandai's walks cover up to 8 m, so
+  a copy whose mean pelvis the simulator puts 2-3.5 m from the sensor walks through and behind it: 2,300 of
+  Bandai's 7,601 unambiguous pairs have the pelvis outside Kinect's tracking range (0.8-4.5 m). Scored apart
+  (`FP_DEPTHERR=0.8:4.5 FP_ERRORS=all` with the command above; `DEPTH` lines), the copies are as accurate outside the
+  range as in it: Bandai 96.78 % outside, **97.00 %** in range (96.93 % in all), CMU 97.16 % of 1,373 outside,
+  97.41 % of 25,219 in range, real Kinect 96.32 % of 163 outside, 99.09 % of 7,996 in range. Scoring only the
+  range would move Bandai by 0.07 points. In the walking track's good range (1.5-4 m, `FP_DEPTHERR=1.5:4`):
+  Bandai 97.46 % of 3,984 pairs (96.35 % of the 3,617 outside), CMU 97.38 % (97.51 % outside), real 99.20 % of
+  7,164 (97.79 % outside). The protocol keeps every frame: the range is not what holds Bandai under 98 %. What the Bandai errors are
+  instead: of its 233 errors, 212 are planted in the truth, and on 91 of those the foot's lower joint reads more
+  than 10 cm over its floor level (68 of them slower than 0.3 m/s, the classifier's probability near 0.01). On
+  `dataset-1_walk_tired_001` both feet read 10-25 cm up through frames 143-245 while the clean clip has them on
+  the floor. Copies of that clip made with `footplant simulate --seed 0/1/2` show the same (their stance feet
+  read 10-22 cm up in the second half, `footplant info --json` gives floor residuals of 4.8 / 1.7 / 2.5 cm),
+  over a walk from 6-7 m to behind the sensor. A per-joint floor level that is one number per take cannot follow that; a
+  level that follows depth is the sink guard's problem again (docs/reliability.md): on the real Kinect v2 walks
+  it moves the support rule's truth with it.
+* **A fall needs a rise** (2026-12-24; shipped). Of the 79 real errors, 11 were the first frames of two UCalgary
+  walks (subject4 Run6 frames 5-9, subject6 Run3 frames 1-4 and 18) decoded "neither" with a foot on the floor.
+  Their cause is how Kinect v2 starts to track: the first frames hold the feet 15-45 cm up, then the whole
+  skeleton snaps down (subject4 Run6: the pelvis 4.6 cm lower from frame 3 to frame 4, flat before and after).
+  The central difference over +-2 frames reads that step as a pelvis falling at 0.96 g, a full sample of ballistic
+  evidence, and the flight context it opens left the walker unsupported for half a second. A body only falls
+  ballistically after something launched it, so ballistic evidence now also needs the pelvis to have risen at
+  0.3 m/s or faster (central difference over +-`ballistic_h_s`) within the 0.5 s before the sample
+  (`SupportSettings::ballistic_rise_s` / `ballistic_rise_mps`; unit tests
+  `a_skeleton_that_snaps_down_is_no_evidence_of_flight` and `evidence_from_lifted_feet_and_a_falling_pelvis`
+  in `src/detect/support.rs`). Standing still (the three Kinder-Gator "raise your hand" takes), the pelvis's
+  vertical velocity by the same central difference has a robust standard deviation of 0.01-0.05 m/s (HipCenterY,
+  a few lines of Python, not kept); a jogger's pelvis, rising and falling 5-7 cm at 2.6-2.8 steps a second,
+  rises at about 0.4-0.6 m/s before each flight, and a jump's at 1-3 m/s. Same models, folds,
+  copies and seeds (`...@RS@RV` in the harness; the row before is `@0@0`):
+
+  ```sh
+  B="p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8@4@0.02"; DECODERS="$B@0@0,$B@0.7@0.2,$B@0.5@0.3,$B@0.7@0.3,$B@0.7@0.4" FP_TAG=base FP_MOTION=1 cargo run --release --example contact
+  target/release/footplant eval --physical ../shared/data   # the physical column, each setting written into a copy of models/default.json, given with --model
+  ```
+
+  | ballistic evidence needs | walking | slide p90 (cm) | real unambiguous | CMU unambiguous | Bandai unambiguous | flight kept CMU / Bandai / real | physical per frame |
+  |---|---|---|---|---|---|---|---|
+  | no rise (before) | 97.63 | 16.4 | 99.03 | 97.40 | 96.93 | 95.29 / 99.59 / 100.00 | 93.35 |
+  | a rise of 0.2 m/s within 0.7 s | 97.66 | 11.5 | 99.11 | 97.39 | 96.93 | 95.29 / 99.59 / 100.00 | - |
+  | **0.3 m/s within 0.5 s (shipped)** | **98.02** | **11.5** | **99.11** | 97.33 | **97.12** | 95.29 / 99.59 / 100.00 | **93.55** |
+  | 0.3 m/s within 0.3 / 0.7 / 1.0 s | 98.02 | 11.5 | 99.11 | 97.31 / 97.33 / 97.36 | 97.12 / 96.96 / 96.96 | 95.29 / 99.59 / 100.00 | 93.55 (each) |
+  | 0.4 m/s within 0.7 s | 98.02 | 11.5 | 99.11 | 97.34 | 97.17 | 94.69 / 99.59 / 100.00 | 93.69 |
+  | 0.5 / 0.6 m/s within 0.7 s | 98.16 / 98.38 | 11.5 | 99.13 / 99.22 | 97.03 / 96.66 | 97.21 / 97.41 | 91.79 / 90.46 CMU | - |
+
+  0.3 m/s is the fastest rise that loses no flight of the runs, jumps and hops (0.4 loses some of a slow
+  jog's on CMU); within 0.5 s covers a jump's rise to its fall (about 0.35 s) and is as good as 0.7 or 1.0 s on
+  every track but Bandai's. The settings were chosen on these sets (nine rows). What it moves:
+  * Real Kinect: 79 -> 73 errors on 8,159 pairs (`FP_PERTAKE=1`, the counts of every take before and after):
+    UCalgary subject4 Run6 +5 and subject6 Run3 +5 (the snaps), UTKinect s01_e02 +1; UCalgary subject1 Run5
+    -3 (frames 9-11, both feet read over 10 cm up: a flight context the ungated evidence opened there had let
+    "neither" through; now the lower foot, 10-11 cm up, is planted),
+    subject13 Run1 -1, the Khokhlova walk -1. By motion: UCalgary limp 97.44 -> 98.82 %, walk 97.54 -> 97.42,
+    the Kinect v2 walk 97.16 -> 96.59 (one pair), UTKinect 99.10 -> 99.13.
+  * The walking track gains 0.39 points, and the supporting toe's slide after `lock` over the real walks'
+    single-support stretches drops from 16.4 to 11.5 cm at the 90th percentile: the snapped first frames were
+    where the lock let the supporting foot go.
+  * Physical truth (`footplant eval --physical ../shared/data`): 93.35 -> **93.55 %** per frame (WBDS19
+    91.27 -> 91.48, WBDS42 95.34 -> 95.64, the other four subjects the same), heel strikes missed 18 -> 17 of
+    234, toe offs 11 -> 10 of 240, median timing 20 / 20 ms unchanged.
+  * CMU -0.07 points: the walk on uneven terrain 90.42 -> 88.70 % (stepping down from a raised surface is a fall
+    nothing launched), sit/stand 95.35 -> 95.07, side steps + backwards walk 93.95 -> 93.85. Bandai walk-left
+    94.63 -> 95.72 % (now over the 95 % motion target), walk 93.48 -> 93.59.
+  * The glitch checks of issue 18 (`cargo test --release --test glitches -- --nocapture`): scrambled 99.81 %,
+    jump 99.33 %, zeros 99.16 %, the same takes under 95 % as before.
+* **Every method on the issue 17 tracks, first full table** ("Issue 17 tracks: contact" above, `footplant eval
+  --protocol` rerun on 2026-12-24 at 7459718; every row trained on the same folds, the baselines and KNN fitted on
+  the same takes as the SVM, and the shipped row equal to the harness's). Against issue 17's "beats every
+  threshold baseline and KNN on every track":
+  * walking consistency 98.02 % (best other: the velocity threshold, 86.59 %); supporting toe slide after `lock`
+    11.5 cm at p90 (best other 20.6 cm, height); real unambiguous 99.11 % (KNN 97.57 %); CMU 97.33 % (height +
+    velocity 92.49 %); Bandai 97.12 % (velocity 91.01 %); physical 93.55 % (velocity 90.95 %, the table in
+    "Physical track"): **ahead on each**;
+  * flights kept: 95.29 / 99.59 / 100 % against height + velocity's 97.10 / 100 / 100 % and velocity's 94.69 /
+    100 / 93.85 %: **behind on CMU and Bandai**. Flight kept is the recall of one state, and a detector that
+    plants less keeps more of it: height + velocity plants so little that it is at 92.49 % on CMU's
+    unambiguous frames, 83.74 % on Bandai's and 83.31 % walking. Still, read as the issue writes it, that bullet
+    is not met on this track.
+  * By motion, the shipped decoder is under 95 % on Bandai walk (93.59), CMU run + sudden stop (92.28), side
+    steps (93.96), side steps + backwards walk (93.85), stairs (93.48) and walk on uneven terrain (88.70); every
+    real Kinect motion is at 96.59 % or more.
+* **What the remaining 73 real errors are, and a question for the protocol** (`FP_ERRORS=1 FP_PERTAKE=1` with
+  the harness command, shipped decoder; the `BOTH` lines give, per take, the pairs whose truth has both feet
+  clearly up and how many the decoder leaves unplanted). 40 of the 73 are on frames of takes without flight
+  whose truth has **both** feet clearly up (toe and ankle over 10 cm, 5-sample median): 1,684 such pairs over
+  the 120 takes without flight, of which the decoder leaves 1,644 unplanted as the truth asks. In a take without
+  flight (walks, kicks, one-leg stances) a body cannot have both feet off the floor, so on those frames the
+  sensor has at least one foot wrong and no per-foot truth is known; yet the protocol scores them as both
+  lifted, which rewards the decoder for leaving a walker unsupported, the very thing the walking track counts
+  against it. Scored without them, the real track would be at 99.49 % of 6,475 pairs. The protocol is left as
+  it is (its definition predates this detector, and changing the truth after reading the detector's errors is
+  for the issue's owner to rule); the figure is here to show where the ceiling of the current truth comes from.
+* **Measured and not shipped with it: a lifted foot costing as much as no support.** With the rise gate the
+  walking track has room, so the lifted-foot cost (`foot_lift_cost`, over 5-10 cm of the foot's lower joint)
+  was raised again (`...@FC@4@0.02@0.7@RV`; rise within 0.7 s):
+
+  | lifted-foot cost, rise | walking | real unambiguous | CMU unambiguous | Bandai unambiguous | CMU flights kept | physical per frame |
+  |---|---|---|---|---|---|---|
+  | 8, 0.3 m/s (the shipped cost) | 98.02 | 99.11 | 97.33 | 96.96 | 95.29 | 93.55 |
+  | 10, 0.3 m/s | 97.75 | 99.23 | 97.43 | 96.75 | 95.29 | 93.39 |
+  | 12, 0.3 m/s | 97.34 | **99.31** | 97.61 | 96.55 | 95.41 | 93.01 |
+  | 12, 0.4 m/s | 97.34 | **99.31** | 97.62 | 96.71 | 94.81 | 93.16 |
+
+  Cost 12 meets both real-Kinect targets at once (walking >= 97 %, real unambiguous >= 99.3 %: 56 errors where
+  57 is the most the target allows) and lifts CMU stairs from 93.48 to 97.03 %. It was not shipped: it costs
+  the physical track, whose force plates and annotated events are the strongest truth the project has, 0.5
+  points (93.55 -> 93.01 %), and Bandai 0.6, for one pair over the real target on a setting chosen on that
+  same set.
+* **Measured and not shipped: evidence of a seat** (for CMU 14_27, sitting on a high stool, 135 of CMU's 691
+  errors before the rise gate). Both thighs leaning from the floor's normal (the hip's height over the knee's per unit of thigh
+  length, the more upright thigh under 0.5-0.8) as a third kind of flight evidence: CMU unambiguous 97.40 ->
+  97.50 % (sit/stand 95.35 -> 96.04), walking 97.63 -> 97.49 % at every threshold tried (the Kinect v2
+  walkers lose it on frames where the thighs read that far from vertical; not traced further), real 99.03 ->
+  99.06 %. On the stool the thighs read only 57-63 degrees from vertical (verticality 0.46-0.55 on the clean
+  clip), and 111 of 14_27's 143 errors (`FP_ERRORS=all`, shipped decoder) are a foot whose lower joint reads
+  2-10 cm up, planted with a probability over 0.5: no flight evidence reaches those.
+* **Measured again with the rise gate, not shipped: ballistic evidence only while every foot joint is 3 or 4 cm
+  up** (2 cm shipped; `...@8@4@0.03` / `@0.04`): real 99.19 / 99.22 %, CMU 97.31 / 97.13 %, Bandai 97.12 /
+  96.87 %, CMU flights kept 95.17 / 93.96 %, walking 98.02 % each. The same trade as without the gate (above):
+  a few real pairs for flights, a target already missed, moving further away.
+* **Measured and not shipped: evidence only from runs of two samples or more** (a prototype, not kept): walking
+  98.02 %, real 99.24 %, CMU 97.24 %, Bandai 97.15 %, but flights kept 93.96 / 98.78 % on CMU / Bandai: a
+  runner's flight often holds one sample of full evidence. The rise tells a snap from a flight without that loss.
+"#;
 
 fn pct(c: &Counts) -> String {
     if c.total == 0 {
