@@ -8,8 +8,9 @@
 //! per sample unless there is evidence of flight ([`flight_evidence`]). With the cost above the largest
 //! emission margin one foot can give (about 9.2 for p clamped to 1e-4), a walker or a one-legged stance is never
 //! left unsupported: where the sensor reads both feet sliding, the foot the classifier finds likelier planted
-//! carries the body. Where both feet are clearly off the floor, or the pelvis falls ballistically, the cost
-//! fades to zero and runs, jumps and hops keep their flight phases.
+//! carries the body. Where both feet are clearly off the floor, or the pelvis falls ballistically after it rose
+//! (a skeleton that only snaps down as Kinect's tracking settles is no flight), the cost fades to zero and runs,
+//! jumps and hops keep their flight phases.
 //!
 //! [`decode_pair`] is a pure function of one stretch's probabilities, times and per-sample costs, so callers
 //! that split a take at track breaks run it per stretch.
