@@ -382,11 +382,13 @@ mod tests {
         assert!(e.iter().all(|v| *v == 0.0));
         let e = flight_evidence([&up, &down], [&up, &down], &[], &t, &s);
         assert!(e.iter().all(|v| *v == 0.0));
-        // A pelvis launched upward at 2 m/s and then in free fall, both feet 3 cm up: ballistic evidence only.
+        // A pelvis launched upward at 2 m/s and then in free fall, both feet 3 cm up: ballistic evidence only,
+        // from the launch until `ballistic_rise_s` (0.5 s) after the pelvis last rose at 0.3 m/s (t = 0.17 s).
         let low = vec![0.03; n];
         let pel: Vec<f64> = t.iter().map(|x| 1.0 + 2.0 * x - 0.5 * G * x * x).collect();
         let e = flight_evidence([&low, &low], [&low, &low], &pel, &t, &s);
-        assert!(e[5..25].iter().all(|v| *v > 0.99), "{e:?}");
+        assert!(e[3..20].iter().all(|v| *v > 0.99), "{e:?}");
+        assert!(e[22..].iter().all(|v| *v == 0.0), "{e:?}");
         let e = flight_evidence([&down, &down], [&down, &down], &pel, &t, &s);
         assert!(e.iter().all(|v| *v == 0.0));
         // The same fall without the launch (a body that was never seen to rise) is no evidence of flight.
