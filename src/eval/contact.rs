@@ -467,8 +467,8 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   * Physical truth (`footplant eval --physical ../shared/data`): 93.35 -> **93.55 %** per frame (WBDS19
     91.27 -> 91.48, WBDS42 95.34 -> 95.64, the other four subjects the same), heel strikes missed 18 -> 17 of
     234, toe offs 11 -> 10 of 240, median timing 20 / 20 ms unchanged.
-  * CMU -0.07 points: the walk on uneven terrain 90.42 -> 88.70 % (stepping down from a raised surface is a fall
-    nothing launched), sit/stand 95.35 -> 95.07, side steps + backwards walk 93.95 -> 93.85. Bandai walk-left
+  * CMU -0.07 points: the walk on uneven terrain 90.42 -> 88.70 % (likely stepping down from a raised surface, a
+    fall nothing launched; not traced frame by frame), sit/stand 95.35 -> 95.07, side steps + backwards walk 93.95 -> 93.85. Bandai walk-left
     94.63 -> 95.72 % (now over the 95 % motion target), walk 93.48 -> 93.59.
   * The glitch checks of issue 18 (`cargo test --release --test glitches -- --nocapture`): scrambled 99.81 %,
     jump 99.33 %, zeros 99.16 %, the same takes under 95 % as before.
