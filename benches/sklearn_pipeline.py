@@ -836,41 +836,32 @@ def _ramp(x, lo, hi):
     return np.where(fin, r, 0.0)
 
 
-def _value_at(y, times, t):
-    """src/detect/support.rs `value_at`: y interpolated at t (NaN outside the stretch)."""
+def _around(y, times, h):
+    """src/detect/support.rs `around`: y interpolated at t - h and t + h of each sample (NaN where either
+    falls outside the stretch)."""
     n = len(y)
-    ok = (t >= times[0]) & (t <= times[-1])
-    j = np.minimum(np.searchsorted(times, t, side="left"), n - 1)
-    jm = np.maximum(j - 1, 0)
-    t0, t1 = times[jm], times[j]
-    w = np.where(t1 > t0, (t - t0) / np.where(t1 > t0, t1 - t0, 1.0), 1.0)
-    v = np.where(j == 0, y[0], y[jm] + w * (y[j] - y[jm]))
-    return np.where(ok, v, np.nan)
+
+    def at(t):
+        ok = (t >= times[0]) & (t <= times[-1])
+        j = np.minimum(np.searchsorted(times, t, side="left"), n - 1)
+        jm = np.maximum(j - 1, 0)
+        t0, t1 = times[jm], times[j]
+        w = np.where(t1 > t0, (t - t0) / np.where(t1 > t0, t1 - t0, 1.0), 1.0)
+        v = np.where(j == 0, y[0], y[jm] + w * (y[j] - y[jm]))
+        return np.where(ok, v, np.nan)
+
+    return at(times - h), at(times + h)
 
 
-def _vertical_accel(y, times, h):
-    """src/detect/support.rs `vertical_accel`: second difference of y interpolated at t - h and t + h (NaN
-    where either falls outside the stretch)."""
-    n = len(y)
-    if n == 0 or h <= 0:
-        return np.full(n, np.nan)
-    return (_value_at(y, times, times - h) - 2.0 * y + _value_at(y, times, times + h)) / (h * h)
-
-
-def _rose_before(pelvis, times, st):
-    """src/detect/support.rs `rose_before`: whether the pelvis rose at `ballistic_rise_mps` or faster (central
-    difference over +-`ballistic_h_s`) at some sample within `ballistic_rise_s` before each sample."""
+def _rose_before(vel, times, st):
+    """src/detect/support.rs `rose_before`: whether the pelvis rose at `ballistic_rise_mps` or faster (`vel`)
+    at some sample within `ballistic_rise_s` before each sample."""
     n = len(times)
     w = st.get("ballistic_rise_s", 0.5)
-    if w <= 0.0 or pelvis is None or len(pelvis) != n or n == 0:
+    if w <= 0.0:
         return np.ones(n, dtype=bool)
-    h = st["ballistic_h_s"]
-    if h > 0:
-        v = (_value_at(pelvis, times, times + h) - _value_at(pelvis, times, times - h)) / (2.0 * h)
-    else:
-        v = np.full(n, np.nan)
     with np.errstate(invalid="ignore"):
-        fast = v >= st.get("ballistic_rise_mps", 0.3)
+        fast = vel >= st.get("ballistic_rise_mps", 0.3)
     idx = np.arange(n)
     last_i = np.maximum.accumulate(np.where(fast, idx, -1))
     last_t = np.where(last_i >= 0, times[np.maximum(last_i, 0)], -np.inf)
@@ -879,18 +870,23 @@ def _rose_before(pelvis, times, st):
 
 def flight_evidence(toe, ankle, pelvis, times, st):
     """src/detect/support.rs `flight_evidence`: both feet clearly up (lift ramp on the lowest foot joint), or
-    the pelvis falling ballistically while the feet are off the floor."""
+    the pelvis falling ballistically, after it rose, while the feet are off the floor."""
     low = np.minimum(np.minimum(toe[0], ankle[0]), np.minimum(toe[1], ankle[1]))
     low = np.where(np.isfinite(toe[0] + ankle[0] + toe[1] + ankle[1]), low, np.nan)
     n = len(times)
-    if st["ballistic_hi_g"] > 0.0 and pelvis is not None and len(pelvis) == n:
-        acc = _vertical_accel(pelvis, times, st["ballistic_h_s"])
+    h = st["ballistic_h_s"]
+    if st["ballistic_hi_g"] > 0.0 and pelvis is not None and len(pelvis) == n and n > 0 and h > 0:
+        # Acceleration and velocity from the same interpolated heights, as in the engine.
+        a, b = _around(pelvis, times, h)
+        acc = (a - 2.0 * pelvis + b) / (h * h)
+        rose = _rose_before((b - a) / (2.0 * h), times, st)
     else:
         acc = np.full(n, np.nan)
+        rose = np.ones(n, dtype=bool)
     lift = _ramp(low, st["lift_lo_m"], st["lift_hi_m"]) if st["lift_hi_m"] > 0.0 else np.zeros(n)
     with np.errstate(invalid="ignore"):
         fall = np.where(
-            (low >= st["ballistic_min_lift_m"]) & _rose_before(pelvis, times, st),
+            (low >= st["ballistic_min_lift_m"]) & rose,
             _ramp(-acc / G, st["ballistic_lo_g"], st["ballistic_hi_g"]),
             0.0,
         )

@@ -48,6 +48,11 @@ fn decoders() -> Vec<(String, Row)> {
         .map(|d| {
             let p: Vec<&str> = d.split('@').collect();
             let f = |i: usize| -> f64 { p[i].parse().unwrap() };
+            // An optional field: its value when given, else `default`.
+            let opt = |i: usize, default: f64| -> f64 {
+                p.get(i).map_or(default, |v| v.parse().unwrap())
+            };
+            let shipped = SupportSettings::default();
             let (smoothing, threshold, support) = match p[0] {
                 "t" => (SmoothingKind::Threshold, Some(f(1)), None),
                 "h" => (SmoothingKind::Hmm, Some(f(2)), None),
@@ -60,25 +65,13 @@ fn decoders() -> Vec<(String, Row)> {
                         lift_hi_m: f(5),
                         ballistic_lo_g: f(6),
                         ballistic_hi_g: f(7),
-                        context_s: p.get(8).map(|v| v.parse().unwrap()).unwrap_or(0.0),
-                        flight_context_cost: p.get(9).map(|v| v.parse().unwrap()).unwrap_or(0.0),
-                        foot_lift_cost: p.get(10).map(|v| v.parse().unwrap()).unwrap_or(0.0),
-                        clear_lift_cost: p
-                            .get(11)
-                            .map(|v| v.parse().unwrap())
-                            .unwrap_or(SupportSettings::default().clear_lift_cost),
-                        ballistic_min_lift_m: p
-                            .get(12)
-                            .map(|v| v.parse().unwrap())
-                            .unwrap_or(SupportSettings::default().ballistic_min_lift_m),
-                        ballistic_rise_s: p
-                            .get(13)
-                            .map(|v| v.parse().unwrap())
-                            .unwrap_or(SupportSettings::default().ballistic_rise_s),
-                        ballistic_rise_mps: p
-                            .get(14)
-                            .map(|v| v.parse().unwrap())
-                            .unwrap_or(SupportSettings::default().ballistic_rise_mps),
+                        context_s: opt(8, 0.0),
+                        flight_context_cost: opt(9, 0.0),
+                        foot_lift_cost: opt(10, 0.0),
+                        clear_lift_cost: opt(11, shipped.clear_lift_cost),
+                        ballistic_min_lift_m: opt(12, shipped.ballistic_min_lift_m),
+                        ballistic_rise_s: opt(13, shipped.ballistic_rise_s),
+                        ballistic_rise_mps: opt(14, shipped.ballistic_rise_mps),
                         ..Default::default()
                     }),
                 ),

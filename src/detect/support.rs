@@ -51,12 +51,23 @@ pub fn flight_evidence(
             }
         })
         .collect();
-    let accel = if s.ballistic_hi_g > 0.0 && pelvis.len() == n {
-        vertical_accel(pelvis, times, s.ballistic_h_s)
+    // The pelvis's acceleration and velocity from the same heights at t - h and t + h (interpolated once).
+    let (accel, rose) = if s.ballistic_hi_g > 0.0 && pelvis.len() == n {
+        let h = s.ballistic_h_s;
+        let nb = around(pelvis, times, h);
+        let accel = nb
+            .iter()
+            .zip(pelvis)
+            .map(|(b, y)| b.map_or(f64::NAN, |(a, c)| (a - 2.0 * y + c) / (h * h)))
+            .collect();
+        let vel: Vec<f64> = nb
+            .iter()
+            .map(|b| b.map_or(f64::NAN, |(a, c)| (c - a) / (2.0 * h)))
+            .collect();
+        (accel, rose_before(&vel, times, s))
     } else {
-        vec![f64::NAN; n]
+        (vec![f64::NAN; n], vec![true; n])
     };
-    let rose = rose_before(pelvis, times, s);
     (0..n)
         .map(|i| {
             let lift = if s.lift_hi_m > 0.0 {
@@ -74,20 +85,19 @@ pub fn flight_evidence(
         .collect()
 }
 
-/// Per sample, whether the pelvis rose at [`SupportSettings::ballistic_rise_mps`] or faster at some sample
-/// within [`SupportSettings::ballistic_rise_s`] before it (that sample included); all true with the gate off
-/// or without a pelvis.
-fn rose_before(pelvis: &[f64], times: &[f64], s: &SupportSettings) -> Vec<bool> {
+/// Per sample, whether the pelvis rose at [`SupportSettings::ballistic_rise_mps`] or faster (`vel`, its
+/// vertical velocity per sample) at some sample within [`SupportSettings::ballistic_rise_s`] before it (that
+/// sample included); all true with the gate off.
+fn rose_before(vel: &[f64], times: &[f64], s: &SupportSettings) -> Vec<bool> {
     let n = times.len();
-    if s.ballistic_rise_s <= 0.0 || pelvis.len() != n {
+    if s.ballistic_rise_s <= 0.0 {
         return vec![true; n];
     }
-    let v = vertical_velocity(pelvis, times, s.ballistic_h_s);
     let mut out = vec![false; n];
     // The latest sample at or before i that rose fast enough (a sweep, so the gate is linear in n).
     let mut last = f64::NEG_INFINITY;
     for i in 0..n {
-        if v[i] >= s.ballistic_rise_mps {
+        if vel[i] >= s.ballistic_rise_mps {
             last = times[i];
         }
         out[i] = times[i] - last <= s.ballistic_rise_s;
@@ -95,46 +105,26 @@ fn rose_before(pelvis: &[f64], times: &[f64], s: &SupportSettings) -> Vec<bool> 
     out
 }
 
-/// `y` interpolated at time `t`, or `None` outside the samples' span.
-fn value_at(y: &[f64], times: &[f64], t: f64) -> Option<f64> {
+/// `y` interpolated at t - h and t + h of each sample (`None` where either falls outside the stretch, or h is
+/// not positive).
+fn around(y: &[f64], times: &[f64], h: f64) -> Vec<Option<(f64, f64)>> {
     let n = y.len();
-    if n == 0 || t < times[0] || t > times[n - 1] {
-        return None;
-    }
-    let j = times.partition_point(|&x| x < t).min(n - 1);
-    if j == 0 {
-        return Some(y[0]);
-    }
-    let (t0, t1) = (times[j - 1], times[j]);
-    let w = if t1 > t0 { (t - t0) / (t1 - t0) } else { 1.0 };
-    Some(y[j - 1] + w * (y[j] - y[j - 1]))
-}
-
-/// First derivative of `y` at each sample, from the values interpolated at t - h and t + h (NaN at the
-/// stretch's ends).
-pub fn vertical_velocity(y: &[f64], times: &[f64], h: f64) -> Vec<f64> {
-    (0..y.len())
-        .map(|i| {
-            match (
-                value_at(y, times, times[i] - h),
-                value_at(y, times, times[i] + h),
-            ) {
-                (Some(a), Some(b)) if h > 0.0 => (b - a) / (2.0 * h),
-                _ => f64::NAN,
-            }
-        })
-        .collect()
-}
-
-/// Second derivative of `y` at each sample, from the values interpolated at t - h and t + h (held at the
-/// stretch's ends, where it is NaN).
-pub fn vertical_accel(y: &[f64], times: &[f64], h: f64) -> Vec<f64> {
-    let n = y.len();
-    let at = |t: f64| value_at(y, times, t);
+    let at = |t: f64| -> Option<f64> {
+        if n == 0 || t < times[0] || t > times[n - 1] {
+            return None;
+        }
+        let j = times.partition_point(|&x| x < t).min(n - 1);
+        if j == 0 {
+            return Some(y[0]);
+        }
+        let (t0, t1) = (times[j - 1], times[j]);
+        let w = if t1 > t0 { (t - t0) / (t1 - t0) } else { 1.0 };
+        Some(y[j - 1] + w * (y[j] - y[j - 1]))
+    };
     (0..n)
         .map(|i| match (at(times[i] - h), at(times[i] + h)) {
-            (Some(a), Some(b)) if h > 0.0 => (a - 2.0 * y[i] + b) / (h * h),
-            _ => f64::NAN,
+            (Some(a), Some(b)) if h > 0.0 => Some((a, b)),
+            _ => None,
         })
         .collect()
 }
