@@ -1192,7 +1192,8 @@ def stretch_offsets(take, breaks):
     """The whole body's summed jump at each stretch's start, and per break whether the body moved as one
     (pipeline.rs stretch_offsets): each joint's step (less its own motion when the frames are adjacent, from
     both sides' velocities where the frames around allow), the per-axis median,
-    rigid when no joint lies more than RIGID_JUMP_SPREAD_M from it; otherwise the mean of the raw steps."""
+    rigid when the frames are adjacent and no joint lies more than RIGID_JUMP_SPREAD_M from it; otherwise the
+    mean of the raw steps."""
     pos = take.positions[:, _break_joints(take)]
     present = np.isfinite(pos).all(axis=2)
     enough = present.sum(axis=1) >= 3
@@ -1215,7 +1216,11 @@ def stretch_offsets(take, breaks):
                     own[seen] = raw[seen] - v[seen] * gap
                 own = _central_steps(take, pos[:, both], present[:, both], before, after, own)
                 jump = np.median(own, axis=0)
-                one = bool((np.linalg.norm(own - jump, axis=1) <= RIGID_JUMP_SPREAD_M).all())
+                # Only a step between adjacent frames can be rigid (pipeline.rs: across a gap the joints' own
+                # motion is in the steps).
+                one = after == before + 1 and bool(
+                    (np.linalg.norm(own - jump, axis=1) <= RIGID_JUMP_SPREAD_M).all()
+                )
                 acc = acc + (jump if one else raw.mean(axis=0))
         rigid.append(one)
         out.append(acc.copy())

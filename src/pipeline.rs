@@ -380,7 +380,8 @@ fn cut_stretches(take: &Take, whole: &Relevelled) -> Vec<(std::ops::Range<usize>
 /// of that put the jump 0.29 m too low and its second stretch's floor where no foot was. The body moved as one
 /// when no joint's step lies more than [`RIGID_JUMP_SPREAD_M`] from that median; bone lengths cannot tell
 /// (Kinect's legs of one body differ up to 2x between the 10 frames either side of an injected jump, in jumps
-/// and lunges).
+/// and lunges). Only a break between adjacent frames can be rigid: across a gap, the joints' own motion over
+/// it is in the steps.
 fn stretch_offsets(take: &Take) -> (Vec<Vec3>, Vec<bool>) {
     let nj = take.n_joints();
     let used: Vec<usize> = Role::REQUIRED
@@ -441,9 +442,18 @@ fn stretch_offsets(take: &Take) -> (Vec<Vec3>, Vec<bool>) {
                     let mut v: Vec<f64> = own.iter().map(|s| s[k]).collect();
                     crate::geom::median(&mut v).unwrap_or(0.0)
                 });
-                moved_as_one = own
-                    .iter()
-                    .all(|s| crate::geom::dist(*s, jump) <= RIGID_JUMP_SPREAD_M);
+                // Across frames without the body (masked, missing, or a short stretch masked between two
+                // breaks) the raw steps carry each joint's own motion over the gap, a stride or a swing, so
+                // the spread cannot tell one body moving as one from a switch to another: only a step between
+                // adjacent frames is judged rigid. UCalgary sub5 Run3 switches body across two empty frames
+                // (spread 1.06 m); with a 2 m jump injected 22 frames before that switch, the short stretch
+                // between was masked, the step over its 23 frames read as rigid (spread under 0.5 m), and the
+                // two bodies pooled their floor levels: 143 of 198 labels away from the jump kept the clean
+                // copy's, 176 with this rule (tests/glitches.rs; docs/reliability.md).
+                moved_as_one = a == p + 1
+                    && own
+                        .iter()
+                        .all(|s| crate::geom::dist(*s, jump) <= RIGID_JUMP_SPREAD_M);
                 // Where the body did not move as one there is no one jump to measure, and the mean of the
                 // raw steps, the estimate before the rigid test, stays: the floor and the real-Kinect truth
                 // of the genuine body switches do not move (UTKinect s03_e01's truth lost 59 of its 410
@@ -1027,6 +1037,29 @@ mod tests {
         r.times[p] = r.times[p - 2];
         assert!(central_step(&r, p, a, j).is_none());
         assert!(stretch_offsets(&r).0[1].iter().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn a_jump_across_frames_without_the_body_is_not_judged_rigid() {
+        // The same rigid 2 m jump with the 12 frames before it empty (masked, or a short stretch masked between
+        // two breaks): each joint's step over the gap carries the walker's own motion over 0.1 s, which cannot
+        // be told from another body's pose, so the stretches keep their own levels.
+        let mut t = with_break(|p, _| [p[0] + 2.0, p[1], p[2]]);
+        let (nf, nj) = (t.n_frames(), t.n_joints());
+        for p in &mut t.positions[(nf / 2 - 12) * nj..(nf / 2) * nj] {
+            *p = [f64::NAN; 3];
+        }
+        let (offsets, rigid) = stretch_offsets(&t);
+        assert_eq!(rigid, vec![false]);
+        assert!((offsets[1][0] - 2.0).abs() < 0.2, "{:?}", offsets[1]);
+        let filter = FilterSettings::default();
+        let whole = relevel(&t, &filter).unwrap();
+        assert!(pooled_body(&t, &whole, &cut_stretches(&t, &whole))
+            .iter()
+            .all(Option::is_none));
+        // The same jump between adjacent frames stays one body's.
+        let adjacent = with_break(|p, _| [p[0] + 2.0, p[1], p[2]]);
+        assert_eq!(stretch_offsets(&adjacent).1, vec![true]);
     }
 
     #[test]

@@ -335,7 +335,9 @@ fn check_kind(g: Glitch, takes: &[PathBuf]) {
     // body share their floor levels (pipeline::pooled_body) the jump keeps 98.77 %, worst 73.23 %, 9 takes
     // under 95 %, and since the jump is measured from both sides of the break (pipeline::central_step)
     // 98.96 %, the same worst, 5 takes under 95 %, and since they share the filter's noise levels and the leg
-    // length too (pipeline::pooled_body) 99.34 %, worst 72.22 %, 3 takes under 95 % (docs/reliability.md). The
+    // length too (pipeline::pooled_body) 99.34 %, worst 72.22 %, 3 takes under 95 %, and since only a break
+    // between adjacent frames can be rigid (pipeline::stretch_offsets) 99.41 %, worst 88.89 %, 3 takes under
+    // 95 % (docs/reliability.md). The
     // floors asserted here are those measured worst with a margin, so a regression still fails; the per-take
     // target is not met.
     assert!(
