@@ -12,7 +12,8 @@
 //!   foot cost), `@CL` the clear-lift cost (unset: the shipped 4; `@0` is the decoder before it) and `@BML`
 //!   the ballistic evidence's lowest-joint height (unset: the shipped 0.02 m), `@RS@RV` the rise a fall
 //!   needs (the pelvis rising at RV m/s within RS s before; unset: the shipped 0.5 s, 0.3 m/s; `@0@0`: no
-//!   rise needed, the decoder before it). Default:
+//!   rise needed, the decoder before it), `@CLH@FLLO@FLHI` the clear-lift ramp's top and the lifted-foot
+//!   ramp (unset: the shipped 0.15, 0.05-0.10 m). Default:
 //!   the shipped HMM,
 //!   the pair decoder without flight evidence and with the default evidence.
 //! * `FP_TAG`: the cache tag (change it with the training recipe).
@@ -28,6 +29,9 @@
 //! * `FP_ERRORS=1`: print every unambiguous-frame error of the first decoder on the real Kinect takes (`ERR`
 //!   take frame foot truth, both decisions and probabilities, both feet's toe and ankle heights over their
 //!   floor levels in cm and toe speeds in m/s); `FP_ERRORS=all` also on the CMU copies.
+//! * `FP_STANCEH=1` (with `FP_ERRORS`): also print, per unambiguous (frame, foot), its truth and the lower of
+//!   its filtered toe and ankle heights over their floor levels in metres (`STH name truth height`): what a
+//!   standing foot reads (docs/evaluation.md, "A standing foot's height").
 //! * `FP_DEPTHERR=LO:HI` (with `FP_ERRORS`): also print, per take, the unambiguous pairs and errors with the
 //!   pelvis LO-HI metres from the sensor and outside (`DEPTH name out N E in N E`; other values: 0.8:4.5,
 //!   Kinect's tracking range).
@@ -72,6 +76,9 @@ fn decoders() -> Vec<(String, Row)> {
                         ballistic_min_lift_m: opt(12, shipped.ballistic_min_lift_m),
                         ballistic_rise_s: opt(13, shipped.ballistic_rise_s),
                         ballistic_rise_mps: opt(14, shipped.ballistic_rise_mps),
+                        clear_lift_hi_m: opt(15, shipped.clear_lift_hi_m),
+                        foot_lift_lo_m: opt(16, shipped.foot_lift_lo_m),
+                        foot_lift_hi_m: opt(17, shipped.foot_lift_hi_m),
                         ..Default::default()
                     }),
                 ),
@@ -409,6 +416,21 @@ fn dump_errors(
         &et.take,
         &row.support.unwrap_or_default(),
     );
+    if std::env::var_os("FP_STANCEH").is_some() {
+        for fr in 0..u[0].len().min(u[1].len()).min(lab[0].len()) {
+            for foot in 0..2 {
+                if let Some(t) = u[foot][fr] {
+                    let i = fs[fr];
+                    println!(
+                        "STH {} {} {:.4}",
+                        et.name,
+                        u8::from(t),
+                        th[foot][i].min(ah[foot][i])
+                    );
+                }
+            }
+        }
+    }
     let (mut both, mut both_ok) = (0, 0);
     for fr in 0..u[0].len().min(u[1].len()).min(lab[0].len()) {
         if u[0][fr] == Some(false) && u[1][fr] == Some(false) {

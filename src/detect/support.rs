@@ -327,17 +327,20 @@ mod tests {
     #[test]
     fn a_clearly_lifted_foot_costs_as_much_as_no_support() {
         let s = SupportSettings::default();
-        let h = [0.0, 0.05, 0.075, 0.10, 0.125, 0.15, 0.40];
-        let c = foot_lift_costs(&h, &[0.5; 7], &s);
-        let want = [0.0, 0.0, 4.0, 8.0, 10.0, 12.0, 12.0];
+        // The shipped curve: nothing up to 8 cm (what a standing foot reads), 14 over 8-11 cm, 4 more by 15 cm.
+        let h = [0.0, 0.05, 0.08, 0.095, 0.11, 0.13, 0.15, 0.40];
+        let c = foot_lift_costs(&h, &[0.5; 8], &s);
+        let want = [0.0, 0.0, 0.0, 7.0, 14.0, 16.0, 18.0, 18.0];
         for (got, want) in c.iter().zip(want) {
             assert!((got - want).abs() < 1e-9, "{c:?}");
         }
         // The lower joint counts: a toe 40 cm up over an ankle at 5 cm costs nothing.
         assert_eq!(foot_lift_costs(&[0.40], &[0.05], &s), vec![0.0]);
-        assert_eq!(c[5], s.unsupported_cost);
+        // A lower joint 11 cm up already costs more planted than no support does.
+        assert!(c[4] > s.unsupported_cost && c[3] < s.unsupported_cost);
         // Both feet 20 cm up on every sample, the classifier unsure of both (p 0.2): planting either costs
-        // more than leaving the body unsupported, so neither is planted; with only the 5-10 cm cost one is.
+        // more than leaving the body unsupported, so neither is planted; with the lifted-foot cost shipped
+        // before the clear-lift cost (8 over 5-10 cm, nothing more) one is.
         let n = 20;
         let t = times(n);
         let (p, up) = (vec![0.2; n], vec![0.2; n]);
@@ -346,6 +349,9 @@ mod tests {
         let d = decode_pair([&p, &p], &t, &none, [&lift, &lift], 0.15, 0.45);
         assert!((0..n).all(|i| !d[0][i] && !d[1][i]), "{d:?}");
         let old = SupportSettings {
+            foot_lift_cost: 8.0,
+            foot_lift_lo_m: 0.05,
+            foot_lift_hi_m: 0.10,
             clear_lift_cost: 0.0,
             ..Default::default()
         };
