@@ -443,3 +443,41 @@ fn physical_track_copies_carry_truth_and_write_the_agreed_layout() {
     assert_eq!(r.missed, [0, 0]);
     assert!(physical::median_p90(&r.strike_ms).1 <= 1000.0 / 30.0);
 }
+
+#[test]
+fn the_shipped_decoder_keeps_its_accuracy_on_the_force_plate_walks() {
+    // The physical track with the embedded model and its own decoder, as `footplant eval --physical` scores
+    // its first row: 94.70 % per frame on 2026-12-24 (docs/evaluation.md, "Physical track"). The lifted-foot
+    // cost shipped before it, 8 over 5-10 cm, charged standing feet the copies read 5-8 cm up: 93.55 %.
+    use footplant::eval::physical;
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    if gait("gaitalytics/test_small.c3d").is_none() {
+        return;
+    }
+    let clips = physical::clips(&data).unwrap();
+    let noise = footplant::simulate::NoiseParams::embedded().unwrap();
+    let copies = physical::copies(&clips, &noise, physical::COPIES).unwrap();
+    let model = footplant::model::Model::embedded().unwrap();
+    let score = |support: Option<footplant::detect::support::SupportSettings>| {
+        let mut r = physical::MethodResult::default();
+        let opts = footplant::pipeline::DetectOptions {
+            support,
+            ..Default::default()
+        };
+        for c in &copies {
+            let det = footplant::pipeline::detect(&c.take, &model, &opts).unwrap();
+            physical::score_copy(&mut r, &c.subject, &c.truth, &c.events, &det.labels, &[]);
+        }
+        r.counts.accuracy()
+    };
+    let shipped = score(None);
+    assert!(shipped >= 0.945, "{shipped}");
+    let before = score(Some(footplant::detect::support::SupportSettings {
+        foot_lift_cost: 8.0,
+        foot_lift_lo_m: 0.05,
+        foot_lift_hi_m: 0.10,
+        ..model.smoothing.support
+    }));
+    eprintln!("physical per frame: shipped {shipped:.4}, the lifted-foot cost before {before:.4}");
+    assert!(before < shipped - 0.005, "{before} {shipped}");
+}

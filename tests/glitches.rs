@@ -337,7 +337,9 @@ fn check_kind(g: Glitch, takes: &[PathBuf]) {
     // 98.96 %, the same worst, 5 takes under 95 %, and since they share the filter's noise levels and the leg
     // length too (pipeline::pooled_body) 99.34 %, worst 72.22 %, 3 takes under 95 %, and since only a break
     // between adjacent frames can be rigid (pipeline::stretch_offsets) 99.41 %, worst 88.89 %, 3 takes under
-    // 95 % (docs/reliability.md). The
+    // 95 %, and since the pair decoder's lifted-foot cost starts at 8 cm (detect::smooth::SupportSettings)
+    // scrambled 99.86 % (none under), jump 99.51 % (2 under), zeros 99.49 % (2 under, worst 90.59 %)
+    // (docs/reliability.md). The
     // floors asserted here are those measured worst with a margin, so a regression still fails; the per-take
     // target is not met.
     assert!(
