@@ -569,7 +569,10 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   | the same, lifted-foot 20 over 7.5-11 cm, clear-lift to 16 cm | 97.66 | 99.30 (57) | 97.44 | 97.28 | 96.14 / 99.59 / 100 | 94.20 |
   | the same, lifted-foot 20 over 7-10 cm | 96.83 | 99.35 | 97.53 | 96.68 | 96.14 / 99.59 / 100 | 93.72 |
 
-  The slide's 90th percentile is 11.5 cm in every row. The real target (99.3 %) is reached on the same curve,
+  The slide's 90th percentile is 11.5 cm in every row. Around the shipped point, switch time 0.1 / 0.15 / 0.2
+  s, threshold 0.4 / 0.45 / 0.5 and unsupported cost 10 / 12 / 14 (27 settings, the same commands): none is
+  no worse on every track; threshold 0.4 gains the physical track 0.1 and Bandai 0.1 and loses CMU flights
+  0.6, cost 10 gains real 0.06 and loses walking 0.13. The real target (99.3 %) is reached on the same curve,
   with a ramp that charges 7-10 cm feet more, at the price of the physical track and Bandai (last two rows);
   the row that meets it does so with 57 errors, the most the target allows, on a setting chosen on that set,
   and was not shipped. On the physical track (`footplant eval --physical ../shared/data`): WBDS19 91.48 ->
@@ -580,7 +583,10 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   99.34, CMU run/jog 97.94 -> 99.06, slow walk 99.09 -> 99.82; sit/stand 95.07 -> 94.86 falls under 95 %,
   uneven terrain 88.70 -> 86.40, CMU walk 98.27 -> 97.96, boxing 98.96 -> 98.29. Issue 18's glitch test
   (`cargo test --release --test glitches -- --nocapture`) moves with it: the takes under 95 % go from 1 / 3 /
-  5 to 0 / 2 / 2 (docs/reliability.md).
+  5 to 0 / 2 / 2 (docs/reliability.md). `footplant eval --protocol` rerun on 4e4e897 ("Issue 17 tracks:
+  contact" above) gives the same issue 17 figures as the harness; against the baselines and KNN the shipped
+  decoder leads on every track but flights kept on CMU, where height + velocity keeps 97.10 % against 96.14 %
+  (95.29 % before), at 83.31 % walking consistency.
 "#;
 
 fn pct(c: &Counts) -> String {
