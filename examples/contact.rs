@@ -13,7 +13,8 @@
 //!   the ballistic evidence's lowest-joint height (unset: the shipped 0.02 m), `@RS@RV` the rise a fall
 //!   needs (the pelvis rising at RV m/s within RS s before; unset: the shipped 0.5 s, 0.3 m/s; `@0@0`: no
 //!   rise needed, the decoder before it), `@CLH@FLLO@FLHI` the clear-lift ramp's top and the lifted-foot
-//!   ramp (unset: the shipped 0.15, 0.05-0.10 m). Default:
+//!   ramp (unset: the shipped 0.15, 0.08-0.11 m). Unset fields take the build's shipped values, so a row
+//!   measured before 4e4e897 (lifted-foot ramp 5-10 cm) is reproduced with `@0.15@0.05@0.10` added. Default:
 //!   the shipped HMM,
 //!   the pair decoder without flight evidence and with the default evidence.
 //! * `FP_TAG`: the cache tag (change it with the training recipe).

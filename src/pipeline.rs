@@ -448,8 +448,9 @@ fn stretch_offsets(take: &Take) -> (Vec<Vec3>, Vec<bool>) {
                 // adjacent frames is judged rigid. UCalgary sub5 Run3 switches body across two empty frames
                 // (spread 1.06 m); with a 2 m jump injected 22 frames before that switch, the short stretch
                 // between was masked, the step over its 23 frames read as rigid (spread under 0.5 m), and the
-                // two bodies pooled their floor levels: 143 of 198 labels away from the jump kept the clean
-                // copy's, 176 with this rule (tests/glitches.rs; docs/reliability.md).
+                // two bodies pooled what one body shares (pooled_body: noise levels, leg length, floor levels
+                // where they fit): 143 of 198 labels away from the jump kept the clean copy's, 176 with this
+                // rule (tests/glitches.rs; docs/reliability.md).
                 moved_as_one = a == p + 1
                     && own
                         .iter()

@@ -98,10 +98,10 @@ pub struct SupportSettings {
     pub foot_lift_hi_m: f64,
     /// A foot clearly lifted costs `clear_lift_cost` more again as planted, ramping from `foot_lift_hi_m` to
     /// `clear_lift_hi_m` of its lower joint. Once the two costs pass `unsupported_cost` (shipped: from a lower
-    /// joint about 10.6 cm up, where the foot-lift ramp's 14 alone pass 12), the decoder no longer plants a foot whose toe
-    /// and ankle both read that far up just because the body needs a support; it plants the other foot or,
-    /// where both read that far up, neither (docs/evaluation.md, "Where the real errors are"). 0 switches it
-    /// off.
+    /// joint about 10.6 cm up, where the foot-lift ramp's 14 alone pass 12), the decoder no longer plants a
+    /// foot whose toe and ankle both read that far up just because the body needs a support; it plants the
+    /// other foot or, where both read that far up, neither (docs/evaluation.md, "Where the real errors are").
+    /// 0 switches it off.
     pub clear_lift_cost: f64,
     pub clear_lift_hi_m: f64,
 }

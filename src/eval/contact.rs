@@ -553,7 +553,8 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   the evaluation sets themselves, like the threshold's; that every track moves the same way or stays put is
   what argues it is not one set's noise. Command: `B=p@0.15@0.45@12@inf@inf; DECODERS="$B@0.6@0.9@0.5@1@8@4@0.02@0.5@0.3@0.15@0.05@0.10,..."
   FP_TAG=base cargo run --release --example contact` (`@CLH@FLLO@FLHI` are the clear-lift ramp's top and the
-  lifted-foot ramp); physical: the same settings in a copy of models/default.json, `footplant eval --physical
+  lifted-foot ramp; unset fields take the build's shipped values, so the commands of the rows above this
+  paragraph, measured with the 5-10 cm ramp, need `@0.15@0.05@0.10` added since 4e4e897); physical: the same settings in a copy of models/default.json, `footplant eval --physical
   ../shared/data --model COPY`.
 
   | decoder (`B@BLO@BHI@CTX@CLO@FC@...@FLLO@FLHI`) | walking | real | CMU | Bandai | flights CMU / Bandai / real | physical |
