@@ -1326,6 +1326,68 @@ fn detect_one_real_file_of_each_layout() {
     assert_eq!(files_in(&out).len(), picks.len());
 }
 
+/// A stretch under 1 s between two breaks: detected when the body entered it moved as one (the same body, the
+/// sensor re-centred), masked when another body's skeleton fills it. The walk in place is 2 m to the side over
+/// frames 100-119 (0.67 s), or another body there (the skeleton mirrored: each joint steps otherwise), and
+/// another body from 120 on.
+#[test]
+fn a_short_stretch_of_the_same_body_is_detected_and_another_bodys_is_masked() {
+    let (d, out) = workdir();
+    let clean = walk_frames(210, 0.0, 43);
+    let detect = |name: &str, frames: &[[[f64; 3]; 20]]| {
+        let take = write(d.path(), name, v1_csv(frames));
+        let o = run([
+            OsStr::new("detect"),
+            take.as_os_str(),
+            OsStr::new("-o"),
+            out.join(name).as_os_str(),
+        ]);
+        assert_ok(&o, name);
+        let plants = std::fs::read_to_string(out.join(name)).unwrap();
+        let labels: Vec<String> = plants
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').skip(2).take(2).collect::<Vec<_>>().join(","))
+            .collect();
+        assert_eq!(labels.len(), 210, "{name}: one row per frame");
+        (stderr(&o).trim_end().to_string(), take, labels)
+    };
+    let (_, _, want) = detect("clean.csv", &clean);
+    let moved = |entry: fn(f64) -> f64, tail: fn(f64) -> f64| {
+        let mut frames = clean.clone();
+        for (f, p) in frames.iter_mut().enumerate().skip(100) {
+            for q in p.iter_mut() {
+                q[0] = if f < 120 { entry(q[0]) } else { tail(q[0]) };
+            }
+        }
+        frames
+    };
+    let (warning, take, labels) = detect("same_body.csv", &moved(|x| x + 2.0, |x| -6.0 - x));
+    assert_eq!(
+        warning,
+        format!(
+            "footplant: warning: {}: track breaks at frames 100, 120",
+            take.display()
+        )
+    );
+    // Detected on its own data (the whole body's floor levels, noise and leg): the clean walk's labels.
+    let same = (100..120).filter(|&f| labels[f] == want[f]).count();
+    assert!(
+        same >= 18,
+        "{same} of 20 frames as the clean walk's: {:?} against {:?}",
+        &labels[100..120],
+        &want[100..120]
+    );
+    let (warning, take, _) = detect("other_body.csv", &moved(|x| 3.0 - x, |x| x - 6.0));
+    assert_eq!(
+        warning,
+        format!(
+            "footplant: warning: {}: 20 implausible frames masked (100-119); track break at frame 120",
+            take.display()
+        )
+    );
+}
+
 /// Issue 18's recording: a walk with one scrambled frame (joints swapped, the body 4x its size) at 104 and the
 /// whole body 2 m to the side from 105 on. `detect`, `lock` and `info` each answer with one warning line, one
 /// row per frame; `info --json` lists what was found.

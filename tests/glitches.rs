@@ -338,18 +338,19 @@ fn check_kind(g: Glitch, takes: &[PathBuf]) {
     // length too (pipeline::pooled_body) 99.34 %, worst 72.22 %, 3 takes under 95 %, and since only a break
     // between adjacent frames can be rigid (pipeline::stretch_offsets) 99.41 %, worst 88.89 %, 3 takes under
     // 95 %, and since the pair decoder's lifted-foot cost starts at 8 cm (detect::smooth::SupportSettings)
-    // scrambled 99.86 % (none under), jump 99.51 % (2 under), zeros 99.49 % (2 under, worst 90.59 %)
-    // (docs/reliability.md). The
-    // floors asserted here are those measured worst with a margin, so a regression still fails; the per-take
-    // target is not met.
+    // scrambled 99.86 % (none under), jump 99.51 % (2 under), zeros 99.49 % (2 under, worst 90.59 %), and
+    // since a short stretch of the same body is detected on (take::plausible::SHORT_STRETCH_S) jump 99.57 %
+    // (1 under, worst 94.75 %) (docs/reliability.md). The scrambled frame meets the per-take target and is
+    // held to it; for the jump and the zeros the floors asserted here are the measured worst with a margin,
+    // so a regression still fails; their per-take target is not met.
     assert!(
         same as f64 >= 0.95 * all as f64,
         "{g:?}: labels away from the glitch equal on {same} of {all} frame-feet"
     );
     let floor = match g {
-        Glitch::Jump => 0.70,
-        Glitch::Zeros => 0.60,
-        _ => 0.93,
+        Glitch::Jump => 0.93,
+        Glitch::Zeros => 0.88,
+        _ => 0.95,
     };
     for r in &results {
         assert!(

@@ -14,7 +14,8 @@
 //!   swapped pair (Kinect's side confusion); those feet are masked while swapped.
 //! * **Track breaks**: every detection joint moving more than [`BREAK_M`] between two frames (and faster than a
 //!   body moves over that time) cuts the take into stretches; the pipeline and the lock run on each stretch on
-//!   its own (`pipeline::detect`).
+//!   its own (`pipeline::detect`). A stretch under [`MIN_STRETCH_S`] is masked, unless it is the same body
+//!   moved from a usable stretch and lasts [`SHORT_STRETCH_S`].
 //!
 //! Masked values become missing exactly as a frame without a body: rows are kept, later stages fill them from
 //! their neighbours. Every threshold was set after measuring every real take in `../shared/data` (the worst
@@ -54,8 +55,26 @@ pub const BODY_SPEED_M_S: f64 = 4.0;
 pub const SWAP_MAX_S: f64 = 0.5;
 /// Feet closer than this cannot be told apart, so they are not tested for a swap.
 pub const SWAP_MIN_SEPARATION_M: f64 = 0.2;
-/// Stretches between breaks shorter than this (seconds) are too short to detect on and are masked.
+/// Stretches between breaks shorter than this (seconds) are too short to detect on and are masked, unless
+/// [`SHORT_STRETCH_S`] keeps them.
 pub const MIN_STRETCH_S: f64 = 1.0;
+/// A stretch shorter than [`MIN_STRETCH_S`] but at least this long (seconds, both feet tracked) is detected on
+/// when a break between adjacent frames, where the body moved as one within [`SHORT_RIGID_SPREAD_M`], joins it
+/// to a usable stretch: it is the same body moved (the sensor re-centred), and the pipeline measures what a
+/// short stretch cannot (its floor levels, noise and leg length) on the whole body it belongs to
+/// (`pipeline::pooled_body`). What a stretch of 0.5 s still holds is several of the detector's windows (the
+/// features' +-0.1 s, the decoder's 0.15 s switch time). UCalgary subject5 Run3 with the glitch test's 2 m jump
+/// injected 22 frames before its own body switch: the 0.67 s between was masked and filled, and 22 of 198
+/// labels away from the jump lost the clean take's; kept, all 198 hold (`tests/glitches.rs`).
+pub const SHORT_STRETCH_S: f64 = 0.5;
+/// How far one detection joint's step across a break may lie from the median step for a short stretch to be
+/// the same body ([`SHORT_STRETCH_S`]), in metres. Stricter than the pipeline's rigid test (0.5 m, with each
+/// joint's own motion taken out), because a short stretch cannot be checked against the body's measures on
+/// its own: one frame of a walker's own motion puts a swinging foot about 0.1 m from the body's step (5 m/s
+/// against 1.5 m/s over 1/30 s). Measured: the jump injected into UCalgary subject5 Run3, 0.027 m; the one
+/// short stretch of the real takes that meets [`SHORT_STRETCH_S`] with such a break, UCalgary subject11 Run1's
+/// last 26 frames (another body, after a skeleton collapsed at the sensor), 0.284 m, which stays masked.
+pub const SHORT_RIGID_SPREAD_M: f64 = 0.15;
 
 /// Why a take is cut at a frame.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -436,6 +455,32 @@ pub fn check(
     }
 }
 
+/// Whether the body moved as one from frame `f - 1` to frame `f` (both holding at least three of the detection
+/// joints `used`): every joint's step within [`SHORT_RIGID_SPREAD_M`] of the per-axis median step. Only
+/// adjacent frames: across frames without the body each joint's step carries its own motion over the gap.
+fn same_body_at(positions: &[Vec3], nj: usize, used: &[usize], f: usize) -> bool {
+    if f == 0 {
+        return false;
+    }
+    let steps: Vec<Vec3> = used
+        .iter()
+        .filter(|&&j| {
+            geom::is_present(positions[(f - 1) * nj + j]) && geom::is_present(positions[f * nj + j])
+        })
+        .map(|&j| geom::sub(positions[f * nj + j], positions[(f - 1) * nj + j]))
+        .collect();
+    if steps.len() < 3 {
+        return false;
+    }
+    let median = [0, 1, 2].map(|k| {
+        let mut v: Vec<f64> = steps.iter().map(|s| s[k]).collect();
+        geom::median(&mut v).unwrap_or(0.0)
+    });
+    steps
+        .iter()
+        .all(|s| geom::dist(*s, median) <= SHORT_RIGID_SPREAD_M)
+}
+
 /// Leg length of frame `f` (hip-knee-ankle, the mean of the sides present), file units.
 fn frame_leg(positions: &[Vec3], nj: usize, f: usize, roles: &RoleMap) -> Option<f64> {
     let p = |r: Role| {
@@ -571,7 +616,8 @@ pub fn unit_runs(
 }
 
 /// Merge breaks found by [`unit_runs`] and [`check`], then mask stretches shorter than [`MIN_STRETCH_S`] or
-/// without both feet, merging each into a neighbour. Returns Err(message) when no stretch is usable.
+/// without both feet (except the same body's short stretches that [`SHORT_STRETCH_S`] keeps), merging each into
+/// a neighbour. Returns Err(message) when no stretch is usable.
 pub fn settle_stretches(
     positions: &mut [Vec3],
     tracking: &mut [Tracking],
@@ -598,7 +644,7 @@ pub fn settle_stretches(
             .collect();
         geom::median(&mut d).unwrap_or(1.0 / super::DEFAULT_FPS)
     };
-    let usable = |r: &std::ops::Range<usize>, positions: &[Vec3]| {
+    let lasts = |r: &std::ops::Range<usize>, positions: &[Vec3], least_s: f64| {
         let with_feet: Vec<usize> = r
             .clone()
             .filter(|&f| {
@@ -610,12 +656,29 @@ pub fn settle_stretches(
             })
             .collect();
         match (with_feet.first(), with_feet.last()) {
-            (Some(&a), Some(&b)) => times[b] - times[a] + dt >= MIN_STRETCH_S - 1e-9,
+            (Some(&a), Some(&b)) => times[b] - times[a] + dt >= least_s - 1e-9,
             _ => false,
         }
     };
     let stretches = glitches.stretches(nf);
-    let ok: Vec<bool> = stretches.iter().map(|r| usable(r, positions)).collect();
+    let long: Vec<bool> = stretches
+        .iter()
+        .map(|r| lasts(r, positions, MIN_STRETCH_S))
+        .collect();
+    // A short stretch joined to a long one by the same body moved (SHORT_STRETCH_S).
+    let used = present_roles(roles);
+    let ok: Vec<bool> = (0..stretches.len())
+        .map(|i| {
+            long[i]
+                || (lasts(&stretches[i], positions, SHORT_STRETCH_S)
+                    && ((i > 0
+                        && long[i - 1]
+                        && same_body_at(positions, nj, &used, stretches[i].start))
+                        || (i + 1 < stretches.len()
+                            && long[i + 1]
+                            && same_body_at(positions, nj, &used, stretches[i + 1].start))))
+        })
+        .collect();
     if !ok.iter().any(|v| *v) {
         let longest = stretches
             .iter()
