@@ -172,6 +172,17 @@ def csv_seeds():
     # The lower-body layout above keeps it under the fuzzer's 20 kB input limit.
     rows4 = [",".join(f"{v:.3f}" for _n, j in legs for v in p[j]) + ",0.2" for p in jump]
     write("take_csv", "jump_break.csv", head3 + "\n" + "\n".join(rows4) + "\n")
+    # A short stretch of the same body (take::plausible::SHORT_STRETCH_S): 1.2 s in place, 0.6 s 2 m to the
+    # side (a rigid jump between adjacent frames), then another body (mirrored: each joint steps otherwise).
+    short = walk(72)
+    for f, p in enumerate(short):
+        for q in p:
+            if 36 <= f < 54:
+                q[0] += 2.0
+            elif f >= 54:
+                q[0] = -6.0 - q[0]
+    rows5 = [",".join(f"{v:.3f}" for _n, j in legs for v in p[j]) + ",0.2" for p in short]
+    write("take_csv", "short_stretch.csv", head3 + "\n" + "\n".join(rows5) + "\n")
 
 
 def text_seeds():
