@@ -339,6 +339,37 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   is the one furthest from reach, and this moves away from it. Where the real errors come from (planted
   against lifted, or the reverse, and at which speeds) was not measured error by error then; it is
   now, in the next paragraph.
+* **Training on the gait recordings, measured again with the shipped decoder** (2026-12-24, on 3979ff0: the
+  lifted-foot cost over 8-11 cm, which that first measurement predates). Harness: `FP_GAIT=/tmp/phys
+  FP_TAG=gait2 FP_MOTION=1 FP_PERTAKE=1 FP_ERRORS=1` with the harness command of "A standing foot's height"
+  below (shipped decoder only; five models retrained with the 42 gait copies in every training set), against
+  the same command without `FP_GAIT`. Physical track by held-out subject: `bash benches/gait_heldout.sh`
+  (the CMU clips' copies made by `footplant simulate`, seeds 1-3, with their label files, plus the gait copies
+  of the five other subjects; `footplant train` on the CSV copies with their labels, `footplant eval
+  --physical ../shared/data --model` for each held-out subject; seven models, about 8 minutes; its last line
+  pools the subjects' rounded figures by their pairs: 94.28 for the CMU-only model, whose own total is
+  94.27).
+
+  | training | walking | real unambiguous | real, without the both-feet-up pairs of takes without flight | CMU unambiguous | Bandai unambiguous | CMU flights kept | physical per frame, held-out subjects |
+  |---|---|---|---|---|---|---|---|
+  | CMU only (shipped) | 98.12 | 99.12 (72 errors) | 99.47 (34 of 6,475) | 97.33 | 97.49 | 96.14 | 94.27 (same route; the shipped model 94.70) |
+  | CMU + the gait copies | **98.26** | 98.74 (103 errors) | **99.47** (34 of 6,475) | 97.26 | **97.92** | 95.29 | **95.17** |
+
+  Per held-out subject (each scored by the model that left it out), CMU only -> with the gait copies:
+  WBDS19 92.85 -> 93.87, WBDS42 96.37 -> 96.93, btk-BELT_C 94.55 -> 96.31, c3dorg-matt 86.67 -> 87.22,
+  c3dorg-plugin 96.10 -> 96.70, gaitalytics 91.96 -> 92.94 %; heel strikes missed 12 -> 11-12 of 234, toe
+  offs 6 -> 5 of 240 (per model), medians 13 / 20 ms. The real loss is all on the contested pairs: of the 38
+  new real errors 31 are on frames where the truth has both feet clearly up in a take without flight (the
+  decoder plants the lower foot there; "What the remaining 73 real errors are" below), 7 errors are gone and 7
+  new elsewhere, and without those pairs both models make the same 34 errors. By motion, Bandai walk rises
+  over 95 % (94.16 -> 95.46) and CMU side steps fall under it (95.79 -> 94.87); run + sudden stop 92.28 ->
+  93.33, sit/stand 94.86 -> 94.52, stairs 93.54 -> 92.20, uneven terrain 86.40 -> 85.06; UCalgary walk 97.65
+  -> 96.71, UTKinect 99.02 -> 98.34 (their both-feet-up pairs). **Not shipped this stop**: it meets the
+  physical target (95 %, still under both BIKEs) and moves Bandai within 0.08 of 98 %, but loses CMU flights
+  0.85 (target 97 %) and real unambiguous 0.38 as the protocol scores it. Shipping it also needs the gait
+  clips' preparation (belt removal, 6 s windows, contact truth from events and plates, now in `eval::physical`)
+  in the product's training room, `footplant train` reading it, and the physical track scored by held-out
+  subject inside `eval` (the embedded model would have seen every gait subject).
 * **Where the real errors are, error by error** (2026-12-23; `FP_ERRORS=1` with the command above prints every
   real-Kinect unambiguous-frame error of the first decoder: take, frame, foot, truth, both decisions and
   probabilities, both feet's toe and ankle heights over their levels and toe speeds). The shipped decoder
