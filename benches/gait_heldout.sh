@@ -6,13 +6,14 @@
 # subject on the CMU copies plus the other subjects' gait copies, and scores each with
 # `footplant eval --physical --model`; each subject's figure is read from the model that left it out.
 #   bash benches/gait_heldout.sh            (about 8 minutes on two cores; output in target/gait_heldout/)
+# GAIT_COPIES=k0: train on the first Kinect-like copy of each gait clip only (of the three), scoring all.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 data=${FOOTPLANT_DATA:-../shared/data}
 [ -d "$data/gait" ] && [ -d "$data/mocap/cmu" ] || { echo "gait_heldout: $data/gait or $data/mocap/cmu is absent; nothing to measure"; exit 0; }
 cargo build --release --quiet
 B=$(pwd)/target/release/footplant
-w=target/gait_heldout
+w=target/gait_heldout${GAIT_COPIES:+_$GAIT_COPIES}
 mkdir -p "$w/cmu"
 "$B" eval --physical "$data" --physical-out "$w/phys" > "$w/r_shipped.txt"
 for f in "$data"/mocap/cmu/*.bvh; do
@@ -27,6 +28,7 @@ train() { # model, left-out subject ("all": no gait copies)
   if [ "$2" != all ]; then
     while IFS=, read -r copy subject _; do
       [ "$copy" = copy ] || [ "$subject" = "$2" ] && continue
+      [ -z "${GAIT_COPIES:-}" ] || [[ "$copy" == *_"$GAIT_COPIES" ]] || continue
       takes+=("$w/phys/$copy.csv"); labs+=("$w/phys/${copy}_labels.csv")
     done < "$w/phys/manifest.csv"
   fi

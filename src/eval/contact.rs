@@ -354,6 +354,7 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   |---|---|---|---|---|---|---|---|
   | CMU only (shipped) | 98.12 | 99.12 (72 errors) | 99.47 (34 of 6,475) | 97.33 | 97.49 | 96.14 | 94.27 (same route; the shipped model 94.70) |
   | CMU + the gait copies | **98.26** | 98.74 (103 errors) | **99.47** (34 of 6,475) | 97.26 | **97.92** | 95.29 | **95.17** |
+  | CMU + the first of the three copies of each gait clip (`FP_GAIT` on a folder of the `_k0` copies; `GAIT_COPIES=k0 bash benches/gait_heldout.sh`) | 98.12 | 98.91 (89 errors) | 99.47 (34 of 6,475) | 97.14 | 97.57 | 96.62 | 94.79 |
 
   Per held-out subject (each scored by the model that left it out), CMU only -> with the gait copies:
   WBDS19 92.85 -> 93.87, WBDS42 96.37 -> 96.93, btk-BELT_C 94.55 -> 96.31, c3dorg-matt 86.67 -> 87.22,
@@ -364,7 +365,10 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   new elsewhere, and without those pairs both models make the same 34 errors. By motion, Bandai walk rises
   over 95 % (94.16 -> 95.46) and CMU side steps fall under it (95.79 -> 94.87); run + sudden stop 92.28 ->
   93.33, sit/stand 94.86 -> 94.52, stairs 93.54 -> 92.20, uneven terrain 86.40 -> 85.06; UCalgary walk 97.65
-  -> 96.71, UTKinect 99.02 -> 98.34 (their both-feet-up pairs). **Not shipped this stop**: it meets the
+  -> 96.71, UTKinect 99.02 -> 98.34 (their both-feet-up pairs). With one gait copy per clip instead of three
+  the physical gain halves (+0.52), CMU flights gain instead of losing (+0.48) and CMU loses 0.19: no share of
+  the gait copies measured is no worse than CMU only on every track, and on the real track the 34 errors off
+  the contested pairs are the same three times. **Not shipped this stop**: it meets the
   physical target (95 %, still under both BIKEs) and moves Bandai within 0.08 of 98 %, but loses CMU flights
   0.85 (target 97 %) and real unambiguous 0.38 as the protocol scores it. Shipping it also needs the gait
   clips' preparation (belt removal, 6 s windows, contact truth from events and plates, now in `eval::physical`)
