@@ -59,8 +59,8 @@ pub const SWAP_MIN_SEPARATION_M: f64 = 0.2;
 /// [`SHORT_STRETCH_S`] keeps them.
 pub const MIN_STRETCH_S: f64 = 1.0;
 /// A stretch shorter than [`MIN_STRETCH_S`] but at least this long (seconds, both feet tracked) is detected on
-/// when a break between adjacent frames, where the body moved as one within [`SHORT_RIGID_SPREAD_M`], joins it
-/// to a usable stretch: it is the same body moved (the sensor re-centred), and the pipeline measures what a
+/// when a jump between adjacent frames, where the body moved as one within [`SHORT_RIGID_SPREAD_M`], joins it
+/// to a usable stretch (runs of rows in other units are left as they were): it is the same body moved (the sensor re-centred), and the pipeline measures what a
 /// short stretch cannot (its floor levels, noise and leg length) on the whole body it belongs to
 /// (`pipeline::pooled_body`). What a stretch of 0.5 s still holds is several of the detector's windows (the
 /// features' +-0.1 s, the decoder's 0.15 s switch time). UCalgary subject5 Run3 with the glitch test's 2 m jump
@@ -665,18 +665,25 @@ pub fn settle_stretches(
         .iter()
         .map(|r| lasts(r, positions, MIN_STRETCH_S))
         .collect();
-    // A short stretch joined to a long one by the same body moved (SHORT_STRETCH_S).
+    // A short stretch joined to a long one by the same body moved (SHORT_STRETCH_S). Only a jump: a run of rows
+    // in other units is bounded by breaks where nothing moved once it is rescaled, and a short one stays masked
+    // as before.
     let used = present_roles(roles);
+    let moved_at = |f: usize| {
+        glitches
+            .breaks
+            .iter()
+            .any(|b| b.frame == f && matches!(b.kind, BreakKind::Jump { .. }))
+            && same_body_at(positions, nj, &used, f)
+    };
     let ok: Vec<bool> = (0..stretches.len())
         .map(|i| {
             long[i]
                 || (lasts(&stretches[i], positions, SHORT_STRETCH_S)
-                    && ((i > 0
-                        && long[i - 1]
-                        && same_body_at(positions, nj, &used, stretches[i].start))
+                    && ((i > 0 && long[i - 1] && moved_at(stretches[i].start))
                         || (i + 1 < stretches.len()
                             && long[i + 1]
-                            && same_body_at(positions, nj, &used, stretches[i + 1].start))))
+                            && moved_at(stretches[i + 1].start))))
         })
         .collect();
     if !ok.iter().any(|v| *v) {
