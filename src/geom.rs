@@ -68,6 +68,15 @@ pub fn median(v: &mut [f64]) -> Option<f64> {
     quantile(v, 0.5)
 }
 
+/// Per-axis median of points (0 on an axis without a finite value): the step a body made as one, from its
+/// joints' steps, robust to a limb's own motion.
+pub fn median_point(points: &[Vec3]) -> Vec3 {
+    [0, 1, 2].map(|k| {
+        let mut v: Vec<f64> = points.iter().map(|p| p[k]).collect();
+        median(&mut v).unwrap_or(0.0)
+    })
+}
+
 /// Linear-interpolated quantile q in [0, 1] of the finite values (the slice is reordered).
 pub fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
     let mut n = 0;

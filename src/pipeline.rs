@@ -438,10 +438,7 @@ fn stretch_offsets(take: &Take) -> (Vec<Vec3>, Vec<bool>) {
                 })
                 .collect();
             if !joints.is_empty() {
-                let jump = [0, 1, 2].map(|k| {
-                    let mut v: Vec<f64> = own.iter().map(|s| s[k]).collect();
-                    crate::geom::median(&mut v).unwrap_or(0.0)
-                });
+                let jump = crate::geom::median_point(&own);
                 // Across frames without the body (masked, missing, or a short stretch masked between two
                 // breaks) the raw steps carry each joint's own motion over the gap, a stride or a swing, so
                 // the spread cannot tell one body moving as one from a switch to another: only a step between

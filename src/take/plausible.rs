@@ -472,10 +472,7 @@ fn same_body_at(positions: &[Vec3], nj: usize, used: &[usize], f: usize) -> bool
     if steps.len() < 3 {
         return false;
     }
-    let median = [0, 1, 2].map(|k| {
-        let mut v: Vec<f64> = steps.iter().map(|s| s[k]).collect();
-        geom::median(&mut v).unwrap_or(0.0)
-    });
+    let median = geom::median_point(&steps);
     steps
         .iter()
         .all(|s| geom::dist(*s, median) <= SHORT_RIGID_SPREAD_M)
