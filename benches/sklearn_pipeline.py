@@ -432,7 +432,7 @@ def ground_plane(pos, roles):
         base = float(np.quantile(heights, 0.05)) if len(heights) else 0.0
         return u, -base
     m = first.mean(axis=0)
-    c = np.array([float(np.quantile(heights, 0.2)), 0.0, 0.0])
+    c0 = np.array([float(np.quantile(heights, 0.2)), 0.0, 0.0])
 
     def to_plane(c):
         nrm = u - e1 * c[1] - e2 * c[2]
@@ -441,31 +441,44 @@ def ground_plane(pos, roles):
         return nrm / ln, d / ln
 
     ridge = 0.25 * 0.25
-    for _ in range(12):
+
+    def irls(anneal):
+        c = c0
+        for it in range(12 + len(anneal)):
+            nrm, d = to_plane(c)
+            pts = lower(nrm, d)
+            res = pts @ nrm + d
+            s = _mad_sigma(res)
+            s = max(0.01 if s is None else s, 0.01, anneal[it] if it < len(anneal) else 0.0)
+            w = np.where(res > 0, _tukey(res, 2.0 * s), _tukey(res, 4.685 * s))
+            keep = w != 0.0
+            w, p = w[keep], pts[keep]
+            wsum = w.sum()
+            if wsum <= 0:
+                break
+            q = p - m
+            rows = np.stack([np.ones(len(p)), q @ e1, q @ e2], axis=1)
+            ata = (rows * w[:, None]).T @ rows
+            atb = (rows * w[:, None]).T @ (p @ u)
+            ata[1, 1] += wsum * ridge
+            ata[2, 2] += wsum * ridge
+            try:
+                sol = np.linalg.solve(ata, atb)
+            except np.linalg.LinAlgError:
+                break
+            if not np.all(np.isfinite(sol)):
+                break
+            c = sol
+        return c
+
+    # The plain fit and the annealed one (ground.rs step 5: ANNEAL_SCALES_M, CONSENSUS_BAND_M); the annealed
+    # plane is kept where more lower-toe candidates lie within 2 cm of it.
+    def consensus(c):
         nrm, d = to_plane(c)
-        pts = lower(nrm, d)
-        res = pts @ nrm + d
-        s = _mad_sigma(res)
-        s = max(0.01 if s is None else s, 0.01)
-        w = np.where(res > 0, _tukey(res, 2.0 * s), _tukey(res, 4.685 * s))
-        keep = w != 0.0
-        w, p = w[keep], pts[keep]
-        wsum = w.sum()
-        if wsum <= 0:
-            break
-        q = p - m
-        rows = np.stack([np.ones(len(p)), q @ e1, q @ e2], axis=1)
-        ata = (rows * w[:, None]).T @ rows
-        atb = (rows * w[:, None]).T @ (p @ u)
-        ata[1, 1] += wsum * ridge
-        ata[2, 2] += wsum * ridge
-        try:
-            sol = np.linalg.solve(ata, atb)
-        except np.linalg.LinAlgError:
-            break
-        if not np.all(np.isfinite(sol)):
-            break
-        c = sol
+        return int((np.abs(lower(nrm, d) @ nrm + d) < 0.02).sum())
+
+    plain, annealed = irls([]), irls([0.32, 0.16, 0.08, 0.04, 0.02])
+    c = annealed if consensus(annealed) > consensus(plain) else plain
     return to_plane(c)
 
 

@@ -447,8 +447,9 @@ fn physical_track_copies_carry_truth_and_write_the_agreed_layout() {
 #[test]
 fn the_shipped_decoder_keeps_its_accuracy_on_the_force_plate_walks() {
     // The physical track with the embedded model and its own decoder, as `footplant eval --physical` scores
-    // its first row: 94.70 % per frame on 2026-12-24 (docs/evaluation.md, "Physical track"). The lifted-foot
-    // cost shipped before it, 8 over 5-10 cm, charged standing feet the copies read 5-8 cm up: 93.55 %.
+    // its first row: 95.73 % per frame on 2026-12-24 since the floor fit's annealed start (94.70 % before it;
+    // docs/evaluation.md, "Physical track"). The lifted-foot cost shipped before, 8 over 5-10 cm, charged
+    // standing feet the copies read 5-8 cm up.
     use footplant::eval::physical;
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
     if gait("gaitalytics/test_small.c3d").is_none() {
@@ -471,7 +472,7 @@ fn the_shipped_decoder_keeps_its_accuracy_on_the_force_plate_walks() {
         r.counts.accuracy()
     };
     let shipped = score(None);
-    assert!(shipped >= 0.945, "{shipped}");
+    assert!(shipped >= 0.955, "{shipped}");
     let before = score(Some(footplant::detect::support::SupportSettings {
         foot_lift_cost: 8.0,
         foot_lift_lo_m: 0.05,
@@ -480,4 +481,56 @@ fn the_shipped_decoder_keeps_its_accuracy_on_the_force_plate_walks() {
     }));
     eprintln!("physical per frame: shipped {shipped:.4}, the lifted-foot cost before {before:.4}");
     assert!(before < shipped - 0.005, "{before} {shipped}");
+}
+
+/// The floor of a long walk toward the sensor is fitted end to end (`signal::ground`, step 5). On the third
+/// Kinect-like copy of the first 6 s of Fukuchi's WBDS19 walk (2.7 m toward the sensor, the skeleton's up 3.3
+/// degrees off the floor), the fit from the skeleton's up alone locked onto the far half: 80 % of the candidates
+/// kept, 6.5 cm RMS, the toes reading 14 cm over the plane at the near end, and 104 of its 313 scored frame-feet
+/// wrong on the physical track. Annealed, it fits the whole walk.
+#[test]
+fn a_long_walk_copy_gets_its_floor_fitted_end_to_end() {
+    use footplant::eval::physical;
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
+    if gait("fukuchi/fukuchi_WBDS19walkT01.c3d").is_none() {
+        return;
+    }
+    let clips: Vec<_> = physical::clips(&data)
+        .unwrap()
+        .into_iter()
+        .filter(|c| c.name == "fukuchi_WBDS19walkT01_w0")
+        .collect();
+    assert_eq!(clips.len(), 1);
+    let noise = footplant::simulate::NoiseParams::embedded().unwrap();
+    let copies = physical::copies(&clips, &noise, physical::COPIES).unwrap();
+    let c = &copies[2];
+    assert_eq!(c.name, "fukuchi_WBDS19walkT01_w0_k2");
+    let a = footplant::pipeline::analyse(&c.take, &Default::default()).unwrap();
+    let g = a.ground;
+    eprintln!("{}: {g:?}", c.name);
+    assert!(g.residual_m < 0.02, "{g:?}");
+    assert!(g.inlier_fraction > 0.85, "{g:?}");
+    // The lower toe stands on the plane at both ends of the walk (the median over each end's first/last second).
+    let (lt, rt) = (
+        c.take.joint(Role::LeftToe).unwrap(),
+        c.take.joint(Role::RightToe).unwrap(),
+    );
+    let nj = c.take.n_joints();
+    let lower: Vec<f64> = (0..c.take.n_frames())
+        .filter_map(|f| {
+            let (p, q) = (c.take.positions[f * nj + lt], c.take.positions[f * nj + rt]);
+            (p[0].is_finite() && q[0].is_finite()).then(|| g.plane.height(p).min(g.plane.height(q)))
+        })
+        .collect();
+    let med = |v: &[f64]| {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let n = lower.len();
+    let (first, last) = (med(&lower[..30]), med(&lower[n - 30..]));
+    assert!(
+        first.abs() < 0.04 && last.abs() < 0.04,
+        "lower toe over the floor: {first} m in the first second, {last} m in the last"
+    );
 }

@@ -12,6 +12,20 @@
 //!    area (walking in place: a 20 cm footprint cannot tell a tilt), and vanishes when they cover metres (a
 //!    walker approaching the sensor, whose floor tilt is then measured, not assumed).
 //! 4. The candidate choice (lower toe) is redone against the current plane in each of 12 iterations.
+//! 5. The same fit again with the robust scale annealed ([`ANNEAL_SCALES_M`]: its first iterations use a scale
+//!    of at least 32, 16, 8, 4 and 2 cm, then the 12 of step 4), and of the two planes the one with more
+//!    candidates within [`CONSENSUS_BAND_M`] of it is kept (the plain one on a tie). Step 3 starts from the
+//!    skeleton's up, and the biweight gives no weight to a toe more than 2 robust scales above the current
+//!    plane, so where the floor's real tilt lifts one end of a long walk beyond that, the fit locks onto the
+//!    other end and never sees it: a Kinect-like copy of a Fukuchi walk (WBDS19, 2.7 m toward the sensor, the
+//!    skeleton's up 3.3 degrees off the floor's) kept 80 % of its candidates with 6.5 cm RMS, its toes reading 0
+//!    cm over the plane at 4.5 m and 14 cm at 2 m, and its stances went undetected (1.2 cm RMS once annealed).
+//!    Annealing, where every candidate first weighs in and the cut then closes on the stance cluster (graduated
+//!    non-convexity), fits the whole walk. It is not kept everywhere because the whole walk is not always the
+//!    floor: a UCalgary walker who reaches the sensor (sub6 Run3) ends with 16 frames of toes 7-12 cm under the
+//!    floor (the depth camera's near range), which the annealed fit tilts toward (the toes of the second before
+//!    then read 2-7 cm up) and the plain fit leaves out; the plain plane has more candidates on it (96 against
+//!    71 within 2 cm). Measured in docs/evaluation.md, "The floor fit's start".
 //!
 //! The estimated plane passes through the toe joints at rest, not through the physical floor: a Kinect
 //! "FootLeft" joint sits a few centimetres above it, a BVH toe joint about the same. Heights (F1, F2) are
@@ -42,6 +56,15 @@ pub struct Ground {
     /// Angle between the plane normal and the skeleton's up direction (degrees).
     pub tilt_from_skeleton_deg: f64,
 }
+
+/// Scale floors (m) of the annealed fit's first iterations (module docs, step 5). Starting at 16, 32 or 64 cm
+/// gives the same physical-track figures; starting at 8 cm leaves a c3d.org copy locked (docs/evaluation.md).
+pub const ANNEAL_SCALES_M: [f64; 5] = [0.32, 0.16, 0.08, 0.04, 0.02];
+
+/// A lower-toe candidate within this distance of a plane counts for it when the plain and the annealed fit are
+/// compared (m): the width of a stance cluster (the inlier RMS of a good fit is 0.5-2 cm on real takes). 1, 2
+/// and 3 cm give the same physical-track figures and keep UCalgary sub6 Run3's plain plane; at 4 cm it ties.
+pub const CONSENSUS_BAND_M: f64 = 0.02;
 
 /// Inputs: sample-major positions (missing filled or NaN), joint indices of the roles.
 pub struct GroundInput<'a> {
@@ -188,7 +211,7 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
     );
     // Start from the 20th percentile height: most samples have a foot on the floor.
     let mut hs: Vec<f64> = first.iter().map(|p| geom::dot(u, *p)).collect();
-    let mut c = [geom::quantile(&mut hs, 0.2).unwrap_or(base), 0.0, 0.0];
+    let c0 = [geom::quantile(&mut hs, 0.2).unwrap_or(base), 0.0, 0.0];
     let to_plane = |c: &[f64; 3]| -> Plane {
         let nrm = geom::sub(geom::sub(u, geom::scale(e1, c[1])), geom::scale(e2, c[2]));
         let len = geom::norm(nrm);
@@ -199,46 +222,69 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
         }
     };
     let ridge = 0.25f64 * 0.25;
-    for _ in 0..12 {
-        let pl = to_plane(&c);
-        let pts: Vec<Vec3> = toes.iter().filter_map(|t| lower(&pl, t)).collect();
-        let res: Vec<f64> = pts.iter().map(|p| pl.height(*p)).collect();
-        let s = geom::mad_sigma(&res).unwrap_or(0.01).max(0.01);
-        let mut ata = nalgebra::Matrix3::<f64>::zeros();
-        let mut atb = nalgebra::Vector3::<f64>::zeros();
-        let mut wsum = 0.0;
-        for (p, r) in pts.iter().zip(&res) {
-            // Asymmetric: a toe above the plane is often a foot in the air (swing, flight phases of a run), one
-            // below it is noise or sinking; so points above are cut off sooner and the plane settles on the
-            // stance cluster instead of between stance and flight.
-            let w = if *r > 0.0 {
-                tukey(*r, 2.0 * s)
-            } else {
-                tukey(*r, 4.685 * s)
-            };
-            if w == 0.0 {
-                continue;
+    let irls = |anneal: &[f64]| -> [f64; 3] {
+        let mut c = c0;
+        for it in 0..12 + anneal.len() {
+            let pl = to_plane(&c);
+            let pts: Vec<Vec3> = toes.iter().filter_map(|t| lower(&pl, t)).collect();
+            let res: Vec<f64> = pts.iter().map(|p| pl.height(*p)).collect();
+            let s = geom::mad_sigma(&res)
+                .unwrap_or(0.01)
+                .max(0.01)
+                .max(anneal.get(it).copied().unwrap_or(0.0));
+            let mut ata = nalgebra::Matrix3::<f64>::zeros();
+            let mut atb = nalgebra::Vector3::<f64>::zeros();
+            let mut wsum = 0.0;
+            for (p, r) in pts.iter().zip(&res) {
+                // Asymmetric: a toe above the plane is often a foot in the air (swing, flight phases of a run),
+                // one below it is noise or sinking; so points above are cut off sooner and the plane settles on
+                // the stance cluster instead of between stance and flight.
+                let w = if *r > 0.0 {
+                    tukey(*r, 2.0 * s)
+                } else {
+                    tukey(*r, 4.685 * s)
+                };
+                if w == 0.0 {
+                    continue;
+                }
+                let q = geom::sub(*p, m);
+                let row = nalgebra::Vector3::new(1.0, geom::dot(e1, q), geom::dot(e2, q));
+                ata += w * row * row.transpose();
+                atb += w * row * geom::dot(u, *p);
+                wsum += w;
             }
-            let q = geom::sub(*p, m);
-            let row = nalgebra::Vector3::new(1.0, geom::dot(e1, q), geom::dot(e2, q));
-            ata += w * row * row.transpose();
-            atb += w * row * geom::dot(u, *p);
-            wsum += w;
-        }
-        if wsum <= 0.0 {
-            break;
-        }
-        ata[(1, 1)] += wsum * ridge;
-        ata[(2, 2)] += wsum * ridge;
-        match ata.lu().solve(&atb) {
-            Some(sol) if sol.iter().all(|v| v.is_finite()) => {
-                // Heights were regressed on centred coordinates: c0 is the height at the centroid m, which is
-                // what `to_plane` expects.
-                c = [sol[0], sol[1], sol[2]];
+            if wsum <= 0.0 {
+                break;
             }
-            _ => break,
+            ata[(1, 1)] += wsum * ridge;
+            ata[(2, 2)] += wsum * ridge;
+            match ata.lu().solve(&atb) {
+                Some(sol) if sol.iter().all(|v| v.is_finite()) => {
+                    // Heights were regressed on centred coordinates: c0 is the height at the centroid m, which
+                    // is what `to_plane` expects.
+                    c = [sol[0], sol[1], sol[2]];
+                }
+                _ => break,
+            }
         }
-    }
+        c
+    };
+    // Two fits from the same start, the plain one and the annealed one; the annealed plane is kept only where
+    // more candidates stand on it (module docs, step 5).
+    let plain = irls(&[]);
+    let annealed = irls(&ANNEAL_SCALES_M);
+    let consensus = |c: &[f64; 3]| {
+        let pl = to_plane(c);
+        toes.iter()
+            .filter_map(|t| lower(&pl, t))
+            .filter(|p| pl.height(*p).abs() < CONSENSUS_BAND_M)
+            .count()
+    };
+    let c = if consensus(&annealed) > consensus(&plain) {
+        annealed
+    } else {
+        plain
+    };
     let plane = to_plane(&c);
     let (rms, inl, k) = stats(&plane);
     Ground {
