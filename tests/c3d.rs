@@ -393,6 +393,19 @@ fn physical_track_copies_carry_truth_and_write_the_agreed_layout() {
         assert!((1.0 / c.take.median_dt() - 30.0).abs() < 0.5);
         let known = c.truth[0].iter().filter(|v| v.is_some()).count();
         assert!(known > n / 2, "{}: {known} of {n} labelled", c.name);
+        // The reference rule of the clean clip, carried like the truth: one label per frame, and mostly the
+        // truth's (the physical track scores it as its last row: 95.24 % over all copies on 2026-12-24).
+        let (mut same, mut scored) = (0, 0);
+        for f in 0..2 {
+            assert_eq!(c.reference[f].len(), n);
+            for (r, t) in c.reference[f].iter().zip(&c.truth[f]) {
+                if let Some(t) = t {
+                    scored += 1;
+                    same += usize::from(r == t);
+                }
+            }
+        }
+        assert!(same * 10 > scored * 9, "{}: {same} of {scored}", c.name);
         // Every carried truth event sits on a change of the carried labels, near its own time.
         assert!(c.events.len() >= 4, "{}", c.name);
         for e in &c.events {

@@ -67,6 +67,10 @@ pub struct Copy {
     pub take: Take,
     pub truth: Truth,
     pub events: Vec<TruthEvent>,
+    /// The reference rule (`train::labels::reference_labels`, what the shipped SVM is trained to reproduce)
+    /// applied to the clean clip and carried to this copy's frames as the truth is: scored as a row of its
+    /// own, the ceiling of a detector that learned its training labels perfectly.
+    pub reference: [Vec<bool>; 2],
 }
 
 /// The clips of the track, from the data folder (`../shared/data`). Recordings that are absent are skipped.
@@ -190,6 +194,9 @@ fn carried_events(truth: &Truth, clean_events: &[TruthEvent], times: &[f64]) -> 
 pub fn copies(clips: &[Clip], noise: &NoiseParams, n: usize) -> Result<Vec<Copy>> {
     let mut out = Vec::new();
     for c in clips {
+        let reference = crate::train::labels::reference_labels(&c.take)
+            .map_err(|e| e.in_file(Path::new(&c.source)))?
+            .map(|l| l.into_iter().map(Some).collect::<Vec<_>>());
         for k in 0..n {
             let seed = seed_for(&c.name, k);
             let sim = crate::simulate::kinectify(&c.take, noise, seed, &sim_options(k))
@@ -199,6 +206,12 @@ pub fn copies(clips: &[Clip], noise: &NoiseParams, n: usize) -> Result<Vec<Copy>
                 carry(&c.take.times, &c.truth[1], &sim.times),
             ];
             let events = carried_events(&truth, &c.events, &sim.times);
+            let reference = [0, 1].map(|f| {
+                carry(&c.take.times, &reference[f], &sim.times)
+                    .into_iter()
+                    .map(|v| v == Some(true))
+                    .collect()
+            });
             out.push(Copy {
                 name: format!("{}_k{k}", c.name),
                 subject: c.subject.clone(),
@@ -208,6 +221,7 @@ pub fn copies(clips: &[Clip], noise: &NoiseParams, n: usize) -> Result<Vec<Copy>
                 take: sim,
                 truth,
                 events,
+                reference,
             });
         }
     }
@@ -405,8 +419,35 @@ pub fn evaluate(copies: &[Copy], model: &Model) -> Result<Vec<MethodResult>> {
         }
         out.push(r);
     }
+    let mut r = MethodResult {
+        label: REFERENCE_ROW.into(),
+        ..Default::default()
+    };
+    for c in copies {
+        let mut ev = Vec::new();
+        for (foot, l) in c.reference.iter().enumerate() {
+            for f in 1..l.len() {
+                if l[f] != l[f - 1] {
+                    let kind = if l[f] {
+                        EventKind::Strike
+                    } else {
+                        EventKind::Off
+                    };
+                    ev.push((foot, kind, c.take.times[f]));
+                }
+            }
+        }
+        score_copy(&mut r, &c.subject, &c.truth, &c.events, &c.reference, &ev);
+    }
+    out.push(r);
     Ok(out)
 }
+
+/// The last row of [`evaluate`]: not a detector, the training labels' definition on the clean clips. The
+/// shipped SVM is trained on CMU copies labelled by this rule, so this row is what it could reach by learning
+/// its labels perfectly; gait events are contact, the rule is a foot at rest near its floor level.
+pub const REFERENCE_ROW: &str =
+    "reference rule on the clean clip (the SVM's training labels; not a detector)";
 
 /// The track as a markdown section.
 pub fn report(results: &[MethodResult], copies: &[Copy], command: &str) -> String {
