@@ -623,6 +623,12 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   contact" above) gives the same issue 17 figures as the harness; against the baselines and KNN the shipped
   decoder leads on every track but flights kept on CMU, where height + velocity keeps 97.10 % against 96.14 %
   (95.29 % before), at 83.31 % walking consistency.
+* **The floor fit's start** (2026-12-24, 1bf0614; measured in "Physical track", "The floor fit's start"). The
+  floor fit also runs from an annealed robust scale and keeps that plane where more lower toes stand on it
+  (`signal::ground`, step 5); the models retrained with it (`FP_TAG=ms2` with the command of "A standing foot's
+  height"): walking 98.12, slide p90 11.5 cm, real unambiguous 99.12, CMU 97.33, flights kept 96.14 / 99.59 /
+  100, all unchanged; **Bandai 97.49 -> 98.11 %** (walk 94.16 -> 96.14, walk-left 96.08 -> 96.90); the physical
+  track 94.70 -> 95.73 % with the retrained default model.
 "#;
 
 fn pct(c: &Counts) -> String {
