@@ -105,10 +105,18 @@ pub fn quantile(v: &mut [f64], q: f64) -> Option<f64> {
 
 /// Median absolute deviation scaled to a normal standard deviation (x 1.4826).
 pub fn mad_sigma(v: &[f64]) -> Option<f64> {
-    let mut w: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-    let m = median(&mut w)?;
-    let mut dev: Vec<f64> = w.iter().map(|x| (x - m).abs()).collect();
-    median(&mut dev).map(|d| d * 1.4826)
+    mad_sigma_in(v, &mut Vec::new(), &mut Vec::new())
+}
+
+/// [`mad_sigma`] with its two working buffers given, for a caller that takes it many times (the floor fit's
+/// iterations); the same value, since a median does not depend on the order of its values.
+pub fn mad_sigma_in(v: &[f64], w: &mut Vec<f64>, dev: &mut Vec<f64>) -> Option<f64> {
+    w.clear();
+    w.extend(v.iter().copied().filter(|x| x.is_finite()));
+    let m = median(w)?;
+    dev.clear();
+    dev.extend(w.iter().map(|x| (x - m).abs()));
+    median(dev).map(|d| d * 1.4826)
 }
 
 /// Constants of [`exp_neg`], shared with the explicit AVX2 copy in `svm.rs`, which must compute the same bits.

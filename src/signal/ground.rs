@@ -138,6 +138,10 @@ fn tukey(r: f64, c: f64) -> f64 {
     }
 }
 
+/// A toe sample as the floor fit's iterations use it: the point, its regression row (1 and its floor
+/// coordinates about the candidates' centroid) and its height along the skeleton's up.
+type ToeSample = (Vec3, nalgebra::Vector3<f64>, f64);
+
 /// Estimate the ground plane, or take the file's.
 pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
     let u = skeleton_up(g);
@@ -222,20 +226,54 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
         }
     };
     let ridge = 0.25f64 * 0.25;
+    // What each toe sample contributes that does not depend on the plane, computed once for both fits and all
+    // their iterations (the same expressions as inside the loop would give, so the same bits): its regression
+    // row (1 and its floor coordinates about m) and its height along u.
+    let pre: Vec<[Option<ToeSample>; 2]> = toes
+        .iter()
+        .map(|t| {
+            t.map(|p| {
+                geom::is_present(p).then(|| {
+                    let q = geom::sub(p, m);
+                    let row = nalgebra::Vector3::new(1.0, geom::dot(e1, q), geom::dot(e2, q));
+                    (p, row, geom::dot(u, p))
+                })
+            })
+        })
+        .collect();
     let irls = |anneal: &[f64]| -> [f64; 3] {
         let mut c = c0;
+        let mut res: Vec<f64> = Vec::with_capacity(pre.len());
+        let mut chosen: Vec<(nalgebra::Vector3<f64>, f64)> = Vec::with_capacity(pre.len());
+        let (mut w_buf, mut dev_buf) = (Vec::new(), Vec::new());
         for it in 0..12 + anneal.len() {
             let pl = to_plane(&c);
-            let pts: Vec<Vec3> = toes.iter().filter_map(|t| lower(&pl, t)).collect();
-            let res: Vec<f64> = pts.iter().map(|p| pl.height(*p)).collect();
-            let s = geom::mad_sigma(&res)
+            // The lower toe of each sample against the current plane, as `lower` picks it.
+            res.clear();
+            chosen.clear();
+            for t in &pre {
+                let pick = match (t[0], t[1]) {
+                    (Some(a), Some(b)) => {
+                        let (ha, hb) = (pl.height(a.0), pl.height(b.0));
+                        Some(if ha <= hb { (a, ha) } else { (b, hb) })
+                    }
+                    (Some(a), None) => Some((a, pl.height(a.0))),
+                    (None, Some(b)) => Some((b, pl.height(b.0))),
+                    (None, None) => None,
+                };
+                if let Some(((_, row, hu), h)) = pick {
+                    res.push(h);
+                    chosen.push((row, hu));
+                }
+            }
+            let s = geom::mad_sigma_in(&res, &mut w_buf, &mut dev_buf)
                 .unwrap_or(0.01)
                 .max(0.01)
                 .max(anneal.get(it).copied().unwrap_or(0.0));
             let mut ata = nalgebra::Matrix3::<f64>::zeros();
             let mut atb = nalgebra::Vector3::<f64>::zeros();
             let mut wsum = 0.0;
-            for (p, r) in pts.iter().zip(&res) {
+            for ((row, hu), r) in chosen.iter().zip(&res) {
                 // Asymmetric: a toe above the plane is often a foot in the air (swing, flight phases of a run),
                 // one below it is noise or sinking; so points above are cut off sooner and the plane settles on
                 // the stance cluster instead of between stance and flight.
@@ -247,10 +285,8 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
                 if w == 0.0 {
                     continue;
                 }
-                let q = geom::sub(*p, m);
-                let row = nalgebra::Vector3::new(1.0, geom::dot(e1, q), geom::dot(e2, q));
                 ata += w * row * row.transpose();
-                atb += w * row * geom::dot(u, *p);
+                atb += w * row * *hu;
                 wsum += w;
             }
             if wsum <= 0.0 {
@@ -262,7 +298,14 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
                 Some(sol) if sol.iter().all(|v| v.is_finite()) => {
                     // Heights were regressed on centred coordinates: c0 is the height at the centroid m, which
                     // is what `to_plane` expects.
-                    c = [sol[0], sol[1], sol[2]];
+                    let next = [sol[0], sol[1], sol[2]];
+                    // Past the annealing every iteration is the same map of c, so once c maps to itself bit
+                    // for bit the remaining iterations cannot change it: stopping is exact, and saves most
+                    // of them (docs/benchmarks.md).
+                    if it >= anneal.len() && next == c {
+                        break;
+                    }
+                    c = next;
                 }
                 _ => break,
             }
