@@ -325,24 +325,25 @@ fn check_kind(g: Glitch, takes: &[PathBuf]) {
         .map(|r| format!("{}: {} of {}", r.0.display(), r.1, r.2))
         .collect();
     eprintln!("{g:?}: takes under 95 %: {short:#?}");
-    // Issue 18 asks for 95 % per take. Over all takes each glitch kind reaches it; per take the 2 m jump and
-    // the zeros do not everywhere (docs/reliability.md: a stretch of 2 s measures its own per-joint floor
-    // levels and noise; 15 interpolated frames move the filter and the decoder beyond 10 frames on a few
-    // short or sparse takes). With the per-foot HMM the measured worst were 74.3 % (jump) and 89.2 % (zeros);
-    // with the pair decoder of issue 17 (the default model's smoothing since), whose flight evidence reads the
-    // pelvis's vertical motion, they are 94.96 % (scrambled, a kick), 66.67 % (jump) and 63.76 % (zeros), both
-    // on a child's jumping take where the glitch moves the decoder's flight context. Since the stretches of one
-    // body share their floor levels (pipeline::pooled_body) the jump keeps 98.77 %, worst 73.23 %, 9 takes
-    // under 95 %, and since the jump is measured from both sides of the break (pipeline::central_step)
-    // 98.96 %, the same worst, 5 takes under 95 %, and since they share the filter's noise levels and the leg
-    // length too (pipeline::pooled_body) 99.34 %, worst 72.22 %, 3 takes under 95 %, and since only a break
-    // between adjacent frames can be rigid (pipeline::stretch_offsets) 99.41 %, worst 88.89 %, 3 takes under
-    // 95 %, and since the pair decoder's lifted-foot cost starts at 8 cm (detect::smooth::SupportSettings)
-    // scrambled 99.86 % (none under), jump 99.51 % (2 under), zeros 99.49 % (2 under, worst 90.59 %), and
-    // since a short stretch of the same body is detected on (take::plausible::SHORT_STRETCH_S) jump 99.57 %
-    // (1 under, worst 94.75 %), and since the floor fit's annealed start (signal::ground, the default model retrained) jump 99.57 % (1 under, worst 94.88 %, one frame-foot short) (docs/reliability.md). The scrambled frame meets the per-take target and is
-    // held to it; for the jump and the zeros the floors asserted here are the measured worst with a margin,
-    // so a regression still fails; their per-take target is not met.
+    // Issue 18 asks for 95 % per take. Over all takes each glitch kind reaches it; per take the 2 m jump and the
+    // zeros do not everywhere (docs/reliability.md: a stretch of 2 s measures its own per-joint floor levels and
+    // noise; 15 interpolated frames move the filter and the decoder beyond 10 frames on a few short or sparse
+    // takes). With the per-foot HMM the measured worst were 74.3 % (jump) and 89.2 % (zeros); with the pair
+    // decoder of issue 17 (the default model's smoothing since), whose flight evidence reads the pelvis's
+    // vertical motion, they are 94.96 % (scrambled, a kick), 66.67 % (jump) and 63.76 % (zeros), both on a
+    // child's jumping take where the glitch moves the decoder's flight context. Since the stretches of one body
+    // share their floor levels (pipeline::pooled_body) the jump keeps 98.77 %, worst 73.23 %, 9 takes under 95
+    // %, and since the jump is measured from both sides of the break (pipeline::central_step) 98.96 %, the same
+    // worst, 5 takes under 95 %, and since they share the filter's noise levels and the leg length too
+    // (pipeline::pooled_body) 99.34 %, worst 72.22 %, 3 takes under 95 %, and since only a break between
+    // adjacent frames can be rigid (pipeline::stretch_offsets) 99.41 %, worst 88.89 %, 3 takes under 95 %, and
+    // since the pair decoder's lifted-foot cost starts at 8 cm (detect::smooth::SupportSettings) scrambled 99.86
+    // % (none under), jump 99.51 % (2 under), zeros 99.49 % (2 under, worst 90.59 %), and since a short stretch
+    // of the same body is detected on (take::plausible::SHORT_STRETCH_S) jump 99.57 % (1 under, worst 94.75 %),
+    // and since the floor fit's annealed start (signal::ground, the default model retrained) jump 99.57 % (1
+    // under, worst 94.88 %, one frame-foot short) (docs/reliability.md). The scrambled frame meets the per-take
+    // target and is held to it; for the jump and the zeros the floors asserted here are the measured worst with
+    // a margin, so a regression still fails; their per-take target is not met.
     assert!(
         same as f64 >= 0.95 * all as f64,
         "{g:?}: labels away from the glitch equal on {same} of {all} frame-feet"

@@ -374,6 +374,14 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   clips' preparation (belt removal, 6 s windows, contact truth from events and plates, now in `eval::physical`)
   in the product's training room, `footplant train` reading it, and the physical track scored by held-out
   subject inside `eval` (the embedded model would have seen every gait subject).
+  **Measured again after the floor fit's annealed start** (2026-12-24, on a95d2ee, the same two commands;
+  harness `FP_TAG=gait3`): physical track by held-out subject 95.37 % for the CMU-only model of that route ->
+  **96.25 %** with the gait copies (WBDS19 95.19 -> 96.15, WBDS42 96.25 -> 96.91, btk-BELT_C 94.47 -> 95.99,
+  c3dorg-matt 94.44 -> 94.72, c3dorg-plugin 96.10 -> 96.70, gaitalytics 91.96 -> 92.94): above BIKE's 95.98 %,
+  still under its first version's 96.48 %. On the other tracks against the shipped recipe (`FP_TAG=ms2`):
+  walking 98.12 -> 98.16, real unambiguous 99.12 -> 98.75, CMU 97.33 -> 97.27, Bandai 98.11 -> 98.39, CMU flights
+  kept 96.14 -> 95.29 %; by motion CMU side steps 95.79 -> 94.87 and dance 97.00 -> 95.87, stairs 93.54 -> 92.20,
+  Bandai walk-left 96.90 -> 98.00. The same trade as before the floor fit, so still not shipped.
 * **Where the real errors are, error by error** (2026-12-23; `FP_ERRORS=1` with the command above prints every
   real-Kinect unambiguous-frame error of the first decoder: take, frame, foot, truth, both decisions and
   probabilities, both feet's toe and ankle heights over their levels and toe speeds). The shipped decoder
