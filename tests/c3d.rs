@@ -460,7 +460,7 @@ fn physical_track_copies_carry_truth_and_write_the_agreed_layout() {
 #[test]
 fn the_shipped_decoder_keeps_its_accuracy_on_the_force_plate_walks() {
     // The physical track with the embedded model and its own decoder, as `footplant eval --physical` scores
-    // its first row: 95.73 % per frame on 2026-12-24 since the floor fit's annealed start (94.70 % before it;
+    // its first row: 95.84 % per frame on 2026-12-24 since the floor fit's annealed start (94.70 % before it;
     // docs/evaluation.md, "Physical track"). The lifted-foot cost shipped before, 8 over 5-10 cm, charged
     // standing feet the copies read 5-8 cm up.
     use footplant::eval::physical;

@@ -636,7 +636,8 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   (`signal::ground`, step 5); the models retrained with it (`FP_TAG=ms2` with the command of "A standing foot's
   height"): walking 98.12, slide p90 11.5 cm, real unambiguous 99.12, CMU 97.33, flights kept 96.14 / 99.59 /
   100, all unchanged; **Bandai 97.49 -> 98.11 %** (walk 94.16 -> 96.14, walk-left 96.08 -> 96.90); the physical
-  track 94.70 -> 95.73 % with the retrained default model.
+  track 94.70 -> 95.84 % with the default model as it was (retrained on the new fit: 95.73 %, and the glitch test
+  worse; not taken, "The floor fit's start").
 "#;
 
 fn pct(c: &Counts) -> String {
