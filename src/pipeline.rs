@@ -890,19 +890,43 @@ pub struct GaitEvent {
 /// take's first frame has no heel strike, one still going at the last frame no toe off: the edge is not in
 /// the take. In time order, left before right on a tie.
 pub fn gait_events(det: &Detection, times: &[f64]) -> Vec<GaitEvent> {
+    plant_events(
+        det.segments
+            .each_ref()
+            .map(|v| v.iter().map(|s| (s.start_frame, s.end_frame)).collect()),
+        times,
+    )
+}
+
+/// [`gait_events`] of per-frame labels (a plant is a run of `true`), for labels that are not a detection's:
+/// the physical track's reference-rule row.
+pub fn gait_events_of_labels(labels: &[Vec<bool>; 2], times: &[f64]) -> Vec<GaitEvent> {
+    plant_events(
+        labels.each_ref().map(|l| {
+            segments::spans(l)
+                .into_iter()
+                .map(|s| (s.start, s.end))
+                .collect()
+        }),
+        times,
+    )
+}
+
+/// Gait events of plants given per foot as inclusive (first, last) frames.
+fn plant_events(plants: [Vec<(usize, usize)>; 2], times: &[f64]) -> Vec<GaitEvent> {
     let n = times.len();
     let mut out = Vec::new();
     for (k, foot) in ["left", "right"].into_iter().enumerate() {
-        for s in &det.segments[k] {
-            if s.start_frame > 0 && s.start_frame < n {
+        for &(start, end) in &plants[k] {
+            if start > 0 && start < n {
                 out.push(GaitEvent {
                     foot,
                     event: crate::take::c3d::EventKind::Strike.name(),
-                    frame: s.start_frame,
-                    time: times[s.start_frame],
+                    frame: start,
+                    time: times[start],
                 });
             }
-            let off = s.end_frame + 1;
+            let off = end + 1;
             if off < n {
                 out.push(GaitEvent {
                     foot,

@@ -373,21 +373,36 @@ fn detect_writes_gait_events_from_its_plants() {
     assert_eq!(edges, rows.len());
 }
 
-#[test]
-fn physical_track_copies_carry_truth_and_write_the_agreed_layout() {
+/// `n` Kinect-like copies of the physical track's clips named `names` (each must be there), or None with a
+/// message when `needs` (a recording under gait/) is absent.
+fn physical_copies(
+    needs: &str,
+    names: &[&str],
+    n: usize,
+) -> Option<Vec<footplant::eval::physical::Copy>> {
     use footplant::eval::physical;
+    gait(needs)?;
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if gait("gaitalytics/test_small.c3d").is_none() {
-        return;
-    }
     let clips: Vec<_> = physical::clips(&data)
         .unwrap()
         .into_iter()
-        .filter(|c| c.name == "test_small" || c.name == "fukuchi_WBDS19walkT01_w1")
+        .filter(|c| names.contains(&c.name.as_str()))
         .collect();
-    assert_eq!(clips.len(), 2);
+    assert_eq!(clips.len(), names.len());
     let noise = footplant::simulate::NoiseParams::embedded().unwrap();
-    let copies = physical::copies(&clips, &noise, 1).unwrap();
+    Some(physical::copies(&clips, &noise, n).unwrap())
+}
+
+#[test]
+fn physical_track_copies_carry_truth_and_write_the_agreed_layout() {
+    use footplant::eval::physical;
+    let Some(copies) = physical_copies(
+        "gaitalytics/test_small.c3d",
+        &["test_small", "fukuchi_WBDS19walkT01_w1"],
+        1,
+    ) else {
+        return;
+    };
     for c in &copies {
         let n = c.take.n_frames();
         assert!((1.0 / c.take.median_dt() - 30.0).abs() < 0.5);
@@ -503,19 +518,13 @@ fn the_shipped_decoder_keeps_its_accuracy_on_the_force_plate_walks() {
 /// wrong on the physical track. Annealed, it fits the whole walk.
 #[test]
 fn a_long_walk_copy_gets_its_floor_fitted_end_to_end() {
-    use footplant::eval::physical;
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if gait("fukuchi/fukuchi_WBDS19walkT01.c3d").is_none() {
+    let Some(copies) = physical_copies(
+        "fukuchi/fukuchi_WBDS19walkT01.c3d",
+        &["fukuchi_WBDS19walkT01_w0"],
+        footplant::eval::physical::COPIES,
+    ) else {
         return;
-    }
-    let clips: Vec<_> = physical::clips(&data)
-        .unwrap()
-        .into_iter()
-        .filter(|c| c.name == "fukuchi_WBDS19walkT01_w0")
-        .collect();
-    assert_eq!(clips.len(), 1);
-    let noise = footplant::simulate::NoiseParams::embedded().unwrap();
-    let copies = physical::copies(&clips, &noise, physical::COPIES).unwrap();
+    };
     let c = &copies[2];
     assert_eq!(c.name, "fukuchi_WBDS19walkT01_w0_k2");
     let a = footplant::pipeline::analyse(&c.take, &Default::default()).unwrap();

@@ -401,20 +401,7 @@ pub fn evaluate(copies: &[Copy], model: &Model) -> Result<Vec<MethodResult>> {
         };
         for c in copies {
             let det = pipeline::detect(&c.take, model, &opts)?;
-            let ev: Vec<(usize, EventKind, f64)> = pipeline::gait_events(&det, &c.take.times)
-                .into_iter()
-                .map(|e| {
-                    (
-                        (e.foot == "right") as usize,
-                        if e.event == EventKind::Strike.name() {
-                            EventKind::Strike
-                        } else {
-                            EventKind::Off
-                        },
-                        e.time,
-                    )
-                })
-                .collect();
+            let ev = scored_events(pipeline::gait_events(&det, &c.take.times));
             score_copy(&mut r, &c.subject, &c.truth, &c.events, &det.labels, &ev);
         }
         out.push(r);
@@ -424,23 +411,29 @@ pub fn evaluate(copies: &[Copy], model: &Model) -> Result<Vec<MethodResult>> {
         ..Default::default()
     };
     for c in copies {
-        let mut ev = Vec::new();
-        for (foot, l) in c.reference.iter().enumerate() {
-            for f in 1..l.len() {
-                if l[f] != l[f - 1] {
-                    let kind = if l[f] {
-                        EventKind::Strike
-                    } else {
-                        EventKind::Off
-                    };
-                    ev.push((foot, kind, c.take.times[f]));
-                }
-            }
-        }
+        let ev = scored_events(pipeline::gait_events_of_labels(&c.reference, &c.take.times));
         score_copy(&mut r, &c.subject, &c.truth, &c.events, &c.reference, &ev);
     }
     out.push(r);
     Ok(out)
+}
+
+/// Gait events as [`score_copy`] takes them: (foot, kind, time).
+fn scored_events(events: Vec<pipeline::GaitEvent>) -> Vec<(usize, EventKind, f64)> {
+    events
+        .into_iter()
+        .map(|e| {
+            (
+                (e.foot == "right") as usize,
+                if e.event == EventKind::Strike.name() {
+                    EventKind::Strike
+                } else {
+                    EventKind::Off
+                },
+                e.time,
+            )
+        })
+        .collect()
 }
 
 /// The last row of [`evaluate`]: not a detector, the training labels' definition on the clean clips. The

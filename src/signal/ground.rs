@@ -142,6 +142,20 @@ fn tukey(r: f64, c: f64) -> f64 {
 /// coordinates about the candidates' centroid) and its height along the skeleton's up.
 type ToeSample = (Vec3, nalgebra::Vector3<f64>, f64);
 
+/// The lower of a sample's two toes against `pl` (the first on a tie; the one there if the other is absent), with
+/// its height: the floor fit's candidate. `at` gives a sample's point.
+fn lower_toe<T: Copy>(pl: &Plane, t: [Option<T>; 2], at: impl Fn(&T) -> Vec3) -> Option<(T, f64)> {
+    match t {
+        [Some(a), Some(b)] => {
+            let (ha, hb) = (pl.height(at(&a)), pl.height(at(&b)));
+            Some(if ha <= hb { (a, ha) } else { (b, hb) })
+        }
+        [Some(a), None] => Some((a, pl.height(at(&a)))),
+        [None, Some(b)] => Some((b, pl.height(at(&b)))),
+        [None, None] => None,
+    }
+}
+
 /// Estimate the ground plane, or take the file's.
 pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
     let u = skeleton_up(g);
@@ -151,16 +165,7 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
         .map(|i| [g.p(i, g.toes[0]), g.p(i, g.toes[1])])
         .collect();
     let lower = |pl: &Plane, t: &[Vec3; 2]| -> Option<Vec3> {
-        match (geom::is_present(t[0]), geom::is_present(t[1])) {
-            (true, true) => Some(if pl.height(t[0]) <= pl.height(t[1]) {
-                t[0]
-            } else {
-                t[1]
-            }),
-            (true, false) => Some(t[0]),
-            (false, true) => Some(t[1]),
-            _ => None,
-        }
+        lower_toe(pl, t.map(|p| geom::is_present(p).then_some(p)), |p| *p).map(|(p, _)| p)
     };
     let stats = |pl: &Plane| -> (f64, f64, usize) {
         let r: Vec<f64> = toes
@@ -252,16 +257,7 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
             res.clear();
             chosen.clear();
             for t in &pre {
-                let pick = match (t[0], t[1]) {
-                    (Some(a), Some(b)) => {
-                        let (ha, hb) = (pl.height(a.0), pl.height(b.0));
-                        Some(if ha <= hb { (a, ha) } else { (b, hb) })
-                    }
-                    (Some(a), None) => Some((a, pl.height(a.0))),
-                    (None, Some(b)) => Some((b, pl.height(b.0))),
-                    (None, None) => None,
-                };
-                if let Some(((_, row, hu), h)) = pick {
+                if let Some(((_, row, hu), h)) = lower_toe(&pl, *t, |s| s.0) {
                     res.push(h);
                     chosen.push((row, hu));
                 }
