@@ -1240,23 +1240,31 @@ def stretch_offsets(take, breaks):
     return out, rigid
 
 
+def _bodies(rigid, n):
+    """The stretches joined by rigid jumps into one body, as (first, last + 1) (pipeline.rs bodies)."""
+    out, first = [], 0
+    for k in range(n):
+        if k + 1 < n and rigid[k]:
+            continue
+        out.append((first, k + 1))
+        first = k + 1
+    return out
+
+
 def pooled_body(take, ranges, rigid, whole, model):
     """Per stretch (floor levels, per-joint noise, leg length) of the stretches one body is followed through
     (pipeline.rs pooled_body): each group joined by rigid jumps read from the re-levelled take; None alone."""
-    s, filt, (normal, d) = whole
-    out, first = [], 0
-    for k in range(len(ranges)):
-        if k + 1 < len(ranges) and rigid[k]:
-            continue
+    s, filt, (normal, d), noise = whole
+    out = []
+    for first, end in _bodies(rigid, len(ranges)):
         lv = None
-        if k > first:
-            sa, sb = s.frame_to_sample[ranges[first][0]], s.frame_to_sample[ranges[k][1] - 1] + 1
+        if end - first > 1:
+            sa, sb = s.frame_to_sample[ranges[first][0]], s.frame_to_sample[ranges[end - 1][1] - 1] + 1
             lv = []
             cols = with_gate_columns(model.names)
             features(s.times[sa:sb], filt[sa:sb], take.roles, normal, d, cols, model.clamp, levels_out=lv)
-            lv = (lv, noise_sigma(s.positions[sa:sb]), leg_length(filt[sa:sb], take.roles))
-        out.extend([lv] * (k + 1 - first))
-        first = k + 1
+            lv = (lv, noise[first], leg_length(filt[sa:sb], take.roles))
+        out.extend([lv] * (end - first))
     return out
 
 
@@ -1265,25 +1273,63 @@ def _sub_take(take, a, b, positions=None):
     return Take(take.times[a:b], pos[a:b], take.tracking[a:b], take.names, take.roles)
 
 
-def stretch_planes(take, ranges, offsets):
+def _moved_back(s, ss, a, b, filt, o, out):
+    """pipeline.rs moved_back: the stretch's filtered samples, moved back by its jump, into the re-levelled
+    take's samples where both are made of the same rows."""
+    w, v = s.frame_to_sample, ss.frame_to_sample
+    fw = np.flatnonzero(np.r_[True, w[1:] != w[:-1]])
+    cw = np.diff(np.r_[fw, len(w)])
+    fs = np.flatnonzero(np.r_[True, v[1:] != v[:-1]]) + a
+    cs = np.diff(np.r_[fs, b])
+    k = np.flatnonzero((fw >= a) & (fw + cw <= b))
+    j = v[fw[k] - a]
+    own = (fs[j] == fw[k]) & (cs[j] == cw[k])
+    out[k[own]] = filt[j[own]] - o
+
+
+def stretch_planes(take, ranges, offsets, rigid, stages):
     """One floor for every stretch: fitted on the re-levelled take, moved with each stretch (pipeline.rs
-    relevel, stretch_planes). Also returns the re-levelled take's samples, filtered joints and floor."""
+    relevel, stretch_planes). Each stretch is filtered once, on its own with its body's noise levels, and the
+    re-levelled take is those stretches moved back. Also returns the re-levelled take's samples, filtered
+    joints, floor and per-stretch noise, and each stretch's samples and filtered, filled joints."""
+    t0 = time.perf_counter()
     level = take.positions.copy()
     for (a, b), o in zip(ranges, offsets, strict=True):
         level[a:b] -= o  # NaN (missing) stays NaN
     s = make_samples(_sub_take(take, 0, len(take.times), level))
-    filt = fill_missing(s.times, abf(s))
-    normal, d = ground_plane(filt, take.roles)
-    return [(normal, d - float(normal @ o)) for o in offsets], (s, filt, (normal, d))
+    noise = [None] * len(ranges)
+    for first, end in _bodies(rigid, len(ranges)):
+        if end - first > 1:
+            sa, sb = s.frame_to_sample[ranges[first][0]], s.frame_to_sample[ranges[end - 1][1] - 1] + 1
+            nz = noise_sigma(s.positions[sa:sb])
+            noise[first:end] = [nz] * (end - first)
+    whole = s.positions.copy()
+    prepared = []
+    for (a, b), o, nz in zip(ranges, offsets, noise, strict=True):
+        ss = make_samples(_sub_take(take, a, b))
+        filt = abf(ss, noise=nz)
+        _moved_back(s, ss, a, b, filt, o, whole)
+        prepared.append((ss, fill_missing(ss.times, filt)))
+    t1 = time.perf_counter()
+    whole = fill_missing(s.times, whole)
+    normal, d = ground_plane(whole, take.roles)
+    stages["samples+filter+fill"] = stages.get("samples+filter+fill", 0.0) + t1 - t0
+    stages["ground"] = stages.get("ground", 0.0) + time.perf_counter() - t1
+    planes = [(normal, d - float(normal @ o)) for o in offsets]
+    return planes, (s, whole, (normal, d), noise), prepared
 
 
-def detect_stretch(take, model, plane, stages, pooled=None):
-    """Labels and probabilities per frame of one stretch (or a take without breaks); stage seconds added."""
+def detect_stretch(take, model, plane, stages, pooled=None, prepared=None):
+    """Labels and probabilities per frame of one stretch (or a take without breaks); stage seconds added.
+    `prepared`, (samples, filtered and filled joints), from stretch_planes."""
     t = [time.perf_counter()]
-    s = make_samples(take)
     levels, noise, leg = (None, None, None) if pooled is None else pooled
-    filt = abf(s, noise=noise)
-    filt = fill_missing(s.times, filt)
+    if prepared is None:
+        s = make_samples(take)
+        filt = abf(s, noise=noise)
+        filt = fill_missing(s.times, filt)
+    else:
+        s, filt = prepared
     t.append(time.perf_counter())
     normal, d = ground_plane(filt, take.roles) if plane is None else plane
     t.append(time.perf_counter())
@@ -1328,18 +1374,18 @@ def detect(path, model, out_path, stages=None):
     breaks = track_breaks(take)
     st["read"] = time.perf_counter() - t0
     if breaks:
-        t1 = time.perf_counter()
         ranges = list(zip([0, *breaks], [*breaks, nf], strict=True))
         offsets, rigid = stretch_offsets(take, breaks)
-        planes, whole = stretch_planes(take, ranges, offsets)
+        planes, whole, prepared = stretch_planes(take, ranges, offsets, rigid, st)
+        t2 = time.perf_counter()
         pooled = pooled_body(take, ranges, rigid, whole, model)
-        st["ground"] = time.perf_counter() - t1
+        st["ground"] += time.perf_counter() - t2
     else:
-        ranges, planes, pooled = [(0, nf)], [None], [None]
+        ranges, planes, pooled, prepared = [(0, nf)], [None], [None], [None]
     labels, probs, n = [[], []], [[], []], 0
-    for (a, b), plane, lv in zip(ranges, planes, pooled, strict=True):
+    for (a, b), plane, lv, pre in zip(ranges, planes, pooled, prepared, strict=True):
         sub = take if len(ranges) == 1 else _sub_take(take, a, b)
-        lab, pr, m = detect_stretch(sub, model, plane, st, lv)
+        lab, pr, m = detect_stretch(sub, model, plane, st, lv, pre)
         n += m
         for foot in range(2):
             labels[foot].append(lab[foot])

@@ -39,15 +39,33 @@ pub struct Analysis {
 }
 
 pub fn analyse(take: &Take, filter: &FilterSettings) -> Result<Analysis> {
-    analyse_with(take, filter, None)
+    analyse_with(take, filter, None, None)
 }
 
 /// [`analyse`] of one stretch, with what its body shares from `pooled` ([`pooled_body`]): the filter's
 /// per-joint noise levels, the leg length, and the foot joints' floor levels where they fit the stretch
 /// ([`features::compute_with`]).
-fn analyse_with(take: &Take, filter: &FilterSettings, pooled: Option<&Pooled>) -> Result<Analysis> {
-    let (samples, filtered, filled, ground) =
-        prepare_with(take, filter, pooled.map(|p| p.noise.as_slice()))?;
+fn analyse_with(
+    take: &Take,
+    filter: &FilterSettings,
+    pooled: Option<&Pooled>,
+    prepared: Option<Prepared>,
+) -> Result<Analysis> {
+    let (samples, filtered, filled, ground) = match prepared {
+        // Filtered by [`relevel`] with the same filter and noise levels ([`Relevelled::prepared`]).
+        Some(Prepared {
+            samples,
+            filtered,
+            filled,
+        }) => {
+            let ground = ground::ground(
+                &ground_input(take, &filtered, samples.n_joints)?,
+                take.floor,
+            );
+            (samples, filtered, filled, ground)
+        }
+        None => prepare_with(take, filter, pooled.map(|p| p.noise.as_slice()))?,
+    };
     let features = features::compute_with(
         FeatureSet::All,
         &samples.times,
@@ -84,18 +102,24 @@ fn prepare_with(
     let used = filtered_joints(take);
     let mut filtered = denoise::denoise_joints_with(&samples, filter, Some(&used), noise);
     let filled = sampling::fill_missing(&samples.times, &mut filtered, samples.n_joints);
-    let gi =
-        GroundInput::from_roles(&filtered, samples.n_joints, &take.roles).ok_or_else(|| {
-            Error::content(
-                Location {
-                    path: take.path.clone(),
-                    ..Default::default()
-                },
-                "the take lacks foot roles",
-            )
-        })?;
-    let ground = ground::ground(&gi, take.floor);
+    let ground = ground::ground(
+        &ground_input(take, &filtered, samples.n_joints)?,
+        take.floor,
+    );
     Ok((samples, filtered, filled, ground))
+}
+
+/// The floor fit's input from a take's filtered, filled samples.
+fn ground_input<'a>(take: &Take, filtered: &'a [Vec3], n_joints: usize) -> Result<GroundInput<'a>> {
+    GroundInput::from_roles(filtered, n_joints, &take.roles).ok_or_else(|| {
+        Error::content(
+            Location {
+                path: take.path.clone(),
+                ..Default::default()
+            },
+            "the take lacks foot roles",
+        )
+    })
 }
 
 /// The joints detection reads, which are the only ones it filters (the `denoise` command filters all of them).
@@ -267,19 +291,23 @@ fn support_decisions(
 /// Detect on a take: on each stretch between its track breaks (module docs), stitched back together.
 pub fn detect(take: &Take, model: &Model, opts: &DetectOptions) -> Result<Detection> {
     if take.glitches.breaks.is_empty() {
-        return detect_stretch(take, model, opts, None);
+        return detect_stretch(take, model, opts, None, None);
     }
     let mut filter = model.filter;
     if let Some(k) = opts.filter {
         filter.kind = k;
     }
-    let whole = relevel(take, &filter)?;
+    let mut whole = relevel(take, &filter)?;
     let stretches = cut_stretches(take, &whole);
     let pooled = pooled_body(take, &whole, &stretches);
+    let prepared = std::mem::take(&mut whole.prepared);
     let parts = stretches
         .into_iter()
         .zip(&pooled)
-        .map(|((r, sub), lv)| detect_stretch(&sub, model, opts, lv.as_ref()).map(|d| (r, d)))
+        .zip(prepared)
+        .map(|(((r, sub), lv), pre)| {
+            detect_stretch(&sub, model, opts, lv.as_ref(), pre).map(|d| (r, d))
+        })
         .collect::<Result<Vec<_>>>()?;
     Ok(stitch(take, parts))
 }
@@ -304,7 +332,6 @@ fn pooled_body(
 ) -> Vec<Option<Pooled>> {
     let mut out = Vec::with_capacity(stretches.len());
     let nj = take.n_joints();
-    let used = filtered_joints(take);
     let mut first = 0;
     for k in 0..stretches.len() {
         if k + 1 < stretches.len() && whole.rigid[k] {
@@ -327,13 +354,7 @@ fn pooled_body(
                         &take.roles,
                         &whole.plane,
                     ),
-                    noise: {
-                        let mut noise = vec![None; nj];
-                        for &j in &used {
-                            noise[j] = denoise::noise_sigma_in(samples, j, sa..sb);
-                        }
-                        noise
-                    },
+                    noise: whole.noise[k].clone().unwrap_or_else(|| vec![None; nj]),
                     leg_m: features::leg_length(&filtered[sa * nj..sb * nj], nj, &take.roles),
                 })
             }
@@ -535,8 +556,8 @@ struct Pooled {
 }
 
 /// A take with track breaks, measured once as one: each stretch's jump ([`stretch_offsets`]), the breaks the
-/// body moved as one across, and, without a floor from the file, the whole take with every stretch moved back
-/// by its jump (re-levelled), filtered and filled, with the floor fitted on it.
+/// body moved as one across, each stretch filtered, and, without a floor from the file, the whole take with
+/// every stretch moved back by its jump (re-levelled), its filtered joints and the floor fitted on them.
 struct Relevelled {
     offsets: Vec<Vec3>,
     rigid: Vec<bool>,
@@ -544,39 +565,155 @@ struct Relevelled {
     plane: crate::take::Plane,
     /// The re-levelled take's samples and filtered, filled joints; `None` with a floor from the file.
     filtered: Option<(Samples, Vec<Vec3>)>,
+    /// Per stretch, the filter's per-joint noise levels of the body it belongs to, measured over the body's
+    /// re-levelled raw samples, where a rigid jump joins it to another stretch ([`pooled_body`]).
+    noise: Vec<Option<Vec<Option<f64>>>>,
+    /// Per stretch, its samples and filtered, filled joints, as [`prepare_with`] makes them with `noise`;
+    /// `None` with a floor from the file.
+    prepared: Vec<Option<Prepared>>,
+}
+
+/// One stretch's samples and filtered joints with their gaps filled, and how many values were filled.
+#[derive(Clone, Debug)]
+struct Prepared {
+    samples: Samples,
+    filtered: Vec<Vec3>,
+    filled: usize,
+}
+
+/// The stretches joined by rigid jumps into one body, as ranges of stretch indices.
+fn bodies(rigid: &[bool], n_stretches: usize) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
+    let mut first = 0;
+    for k in 0..n_stretches {
+        if k + 1 < n_stretches && rigid.get(k).copied().unwrap_or(false) {
+            continue;
+        }
+        out.push(first..k + 1);
+        first = k + 1;
+    }
+    out
 }
 
 fn relevel(take: &Take, filter: &FilterSettings) -> Result<Relevelled> {
     let (offsets, rigid) = stretch_offsets(take);
+    let n = offsets.len();
     if let Some(plane) = take.floor {
         return Ok(Relevelled {
             offsets,
             rigid,
             plane,
             filtered: None,
+            noise: vec![None; n],
+            prepared: vec![None; n],
         });
     }
     let nj = take.n_joints();
+    let ranges = take.glitches.stretches(take.n_frames());
     let mut level = take.frames(0..take.n_frames());
-    for (r, o) in take
-        .glitches
-        .stretches(take.n_frames())
-        .iter()
-        .zip(&offsets)
-    {
+    for (r, o) in ranges.iter().zip(&offsets) {
         for p in &mut level.positions[r.start * nj..r.end * nj] {
             if crate::geom::is_present(*p) {
                 *p = crate::geom::sub(*p, *o);
             }
         }
     }
-    let (samples, filtered, _, ground) = prepare(&level, filter)?;
+    let samples = Samples::from_take(&level);
+    let used = filtered_joints(take);
+    let mut noise = vec![None; n];
+    for g in bodies(&rigid, n) {
+        if g.len() < 2 {
+            continue;
+        }
+        let (a, b) = (ranges[g.start].start, ranges[g.end - 1].end);
+        let (sa, sb) = (
+            samples.frame_to_sample[a],
+            samples.frame_to_sample[b - 1] + 1,
+        );
+        let mut nz = vec![None; nj];
+        for &j in &used {
+            nz[j] = denoise::noise_sigma_in(&samples, j, sa..sb);
+        }
+        for k in g {
+            noise[k] = Some(nz.clone());
+        }
+    }
+    // Each stretch is filtered once, on its own as detection filters it (the filter never reaches across a
+    // break), and the re-levelled take the floor is fitted on is those stretches moved back by their jumps,
+    // its gaps filled across the breaks. Filtering the re-levelled take a second time, across its breaks, was
+    // a tenth of `detect` on a take with a break (docs/benchmarks.md). Unfiltered (`FilterKind::None`, the
+    // evaluation's truth) the re-levelled take is its raw samples, as it always was.
+    let mut whole = samples.positions.clone();
+    let mut prepared = Vec::with_capacity(n);
+    for (k, r) in ranges.iter().enumerate() {
+        let sub = take.frames(r.clone());
+        let s = Samples::from_take(&sub);
+        let mut filtered =
+            denoise::denoise_joints_with(&s, filter, Some(&used), noise[k].as_deref());
+        if filter.kind != FilterKind::None {
+            moved_back(
+                &samples,
+                &s,
+                r.clone(),
+                &filtered,
+                &used,
+                offsets[k],
+                &mut whole,
+            );
+        }
+        let filled = sampling::fill_missing(&s.times, &mut filtered, nj);
+        prepared.push(Some(Prepared {
+            samples: s,
+            filtered,
+            filled,
+        }));
+    }
+    sampling::fill_missing(&samples.times, &mut whole, nj);
+    let ground = ground::ground(&ground_input(take, &whole, nj)?, None);
     Ok(Relevelled {
         offsets,
         rigid,
         plane: ground.plane,
-        filtered: Some((samples, filtered)),
+        filtered: Some((samples, whole)),
+        noise,
+        prepared,
     })
+}
+
+/// Writes a stretch's filtered joints `used`, moved back by its jump `o`, into the re-levelled take's samples
+/// `out`, sample for sample. A re-levelled sample made of other rows than the stretch's sample (rows merged
+/// across the break, by time or by pose) keeps its raw value.
+fn moved_back(
+    whole: &Samples,
+    s: &Samples,
+    r: std::ops::Range<usize>,
+    filtered: &[Vec3],
+    used: &[usize],
+    o: Vec3,
+    out: &mut [Vec3],
+) {
+    let (wf, sf) = (&whole.frame_to_sample, &s.frame_to_sample);
+    let nj = whole.n_joints;
+    let mut f = r.start;
+    while f < r.end {
+        let ws = wf[f];
+        let mut e = f + 1;
+        while e < wf.len() && wf[e] == ws {
+            e += 1;
+        }
+        let ss = sf[f - r.start];
+        let own = (f == 0 || wf[f - 1] != ws)
+            && e <= r.end
+            && (f == r.start || sf[f - r.start - 1] != ss)
+            && sf[e - 1 - r.start] == ss
+            && (e == r.end || sf[e - r.start] != ss);
+        if own {
+            for &j in used {
+                out[ws * nj + j] = crate::geom::sub(filtered[ss * nj + j], o);
+            }
+        }
+        f = e;
+    }
 }
 
 /// The floor plane of each stretch. Measured once, on the re-levelled take ([`relevel`]), then moved with each
@@ -786,6 +923,7 @@ fn detect_stretch(
     model: &Model,
     opts: &DetectOptions,
     pooled: Option<&Pooled>,
+    prepared: Option<Prepared>,
 ) -> Result<Detection> {
     let method = opts.method.unwrap_or(model.default_method);
     let mut filter = model.filter;
@@ -816,7 +954,7 @@ fn detect_stretch(
     if let Some(s) = opts.support {
         smoothing.support = s;
     }
-    let analysis = analyse_with(take, &filter, pooled)?;
+    let analysis = analyse_with(take, &filter, pooled, prepared)?;
     let mut scores = sample_scores(method, model, &analysis.features, &analysis.samples.times)?;
     if let (Some(gate), Method::Svm | Method::Knn) = (model.height_gate_m, method) {
         for (foot, sc) in scores.iter_mut().enumerate() {
@@ -969,6 +1107,68 @@ mod tests {
             kind: BreakKind::Jump { metres: 2.0 },
         }];
         t
+    }
+
+    #[test]
+    fn each_stretch_is_filtered_once_and_never_across_its_break() {
+        let t = with_break(|p, _| [p[0] + 2.0, p[1], p[2]]);
+        let filter = FilterSettings::default();
+        let mut whole = relevel(&t, &filter).unwrap();
+        let stretches = cut_stretches(&t, &whole);
+        let pooled = pooled_body(&t, &whole, &stretches);
+        let nj = t.n_joints();
+        let used = filtered_joints(&t);
+        let (samples, moved) = whole.filtered.as_ref().unwrap();
+        for (k, ((r, sub), lv)) in stretches.iter().zip(&pooled).enumerate() {
+            // What relevel filtered is what the stretch's own detection would filter: the same noise levels,
+            // the same bits.
+            let (own_samples, own, own_filled, _) =
+                prepare_with(sub, &filter, lv.as_ref().map(|p| p.noise.as_slice())).unwrap();
+            let pre = whole.prepared[k].as_ref().unwrap();
+            assert_eq!(pre.samples.times, own_samples.times);
+            assert_eq!(pre.filled, own_filled);
+            assert!(pre
+                .filtered
+                .iter()
+                .zip(&own)
+                .all(|(a, b)| a.map(f64::to_bits) == b.map(f64::to_bits)));
+            // The re-levelled take holds those joints moved back by the jump, up to the break's own frames
+            // (a filter across the break would have moved the samples beside it).
+            let o = whole.offsets[k];
+            for f in r.clone() {
+                let (ws, ss) = (
+                    samples.frame_to_sample[f],
+                    pre.samples.frame_to_sample[f - r.start],
+                );
+                for &j in &used {
+                    let want = crate::geom::sub(pre.filtered[ss * nj + j], o);
+                    assert_eq!(moved[ws * nj + j], want, "stretch {k} frame {f} joint {j}");
+                }
+            }
+        }
+        // Detection on a stretch with what relevel prepared is detection that filters it again.
+        let model = Model::embedded().unwrap();
+        let opts = DetectOptions::default();
+        let pre = std::mem::take(&mut whole.prepared);
+        for (((_, sub), lv), pre) in stretches.iter().zip(&pooled).zip(pre) {
+            let a = detect_stretch(sub, &model, &opts, lv.as_ref(), pre).unwrap();
+            let b = detect_stretch(sub, &model, &opts, lv.as_ref(), None).unwrap();
+            assert_eq!(a.labels, b.labels);
+            assert_eq!(a.probs, b.probs);
+        }
+        // Unfiltered (the evaluation's truth), the re-levelled take is its raw samples moved back.
+        let none = FilterSettings {
+            kind: FilterKind::None,
+            ..filter
+        };
+        let raw = relevel(&t, &none).unwrap();
+        let (rs, rf) = raw.filtered.as_ref().unwrap();
+        let mut want = rs.positions.clone();
+        sampling::fill_missing(&rs.times, &mut want, nj);
+        assert!(rf
+            .iter()
+            .zip(&want)
+            .all(|(a, b)| a.map(f64::to_bits) == b.map(f64::to_bits)));
     }
 
     #[test]
