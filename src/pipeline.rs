@@ -9,7 +9,8 @@
 //! stretch, so none can reach across), and leaves them untouched for the clean takes, which have one stretch
 //! and run exactly the code they always ran. Each stretch gets its own floor plane, the floor fitted once on
 //! the take with every stretch moved back by its jump and moved with each stretch (`stretch_planes`): a
-//! re-centred sensor moves the floor with the body. What the stretches of one body share across a rigid jump
+//! re-centred sensor moves the floor with the body. Each stretch is filtered once (`relevel`): the take the
+//! floor is fitted on is made of the stretches' own filtered joints, and detection reuses them. What the stretches of one body share across a rigid jump
 //! is measured there too and handed in: their per-joint floor levels, the filter's per-joint noise levels and
 //! the leg length (`pooled_body`).
 
