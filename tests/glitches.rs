@@ -341,7 +341,8 @@ fn check_kind(g: Glitch, takes: &[PathBuf]) {
     // % (none under), jump 99.51 % (2 under), zeros 99.49 % (2 under, worst 90.59 %), and since a short stretch
     // of the same body is detected on (take::plausible::SHORT_STRETCH_S) jump 99.57 % (1 under, worst 94.75 %),
     // and since the floor fit's annealed start (signal::ground) jump 99.57 % (1
-    // under, worst 94.88 %, one frame-foot short) (docs/reliability.md). The scrambled frame meets the per-take
+    // under, worst 94.88 %, one frame-foot short), and since each stretch is filtered once (pipeline::relevel)
+    // jump 99.55 % (the same take under) (docs/reliability.md). The scrambled frame meets the per-take
     // target and is held to it; for the jump and the zeros the floors asserted here are the measured worst with
     // a margin, so a regression still fails; their per-take target is not met.
     assert!(
