@@ -10,9 +10,9 @@
 //! and run exactly the code they always ran. Each stretch gets its own floor plane, the floor fitted once on
 //! the take with every stretch moved back by its jump and moved with each stretch (`stretch_planes`): a
 //! re-centred sensor moves the floor with the body. Each stretch is filtered once (`relevel`): the take the
-//! floor is fitted on is made of the stretches' own filtered joints, and detection reuses them. What the stretches of one body share across a rigid jump
-//! is measured there too and handed in: their per-joint floor levels, the filter's per-joint noise levels and
-//! the leg length (`pooled_body`).
+//! floor is fitted on is made of the stretches' own filtered joints, and detection reuses them. What the
+//! stretches of one body share across a rigid jump is measured there too and handed in: their per-joint floor
+//! levels, the filter's per-joint noise levels and the leg length (`pooled_body`).
 
 use crate::detect::classify::{self, Method};
 use crate::detect::segments::{self, SegmentSettings, Span};
@@ -333,16 +333,12 @@ fn pooled_body(
 ) -> Vec<Option<Pooled>> {
     let mut out = Vec::with_capacity(stretches.len());
     let nj = take.n_joints();
-    let mut first = 0;
-    for k in 0..stretches.len() {
-        if k + 1 < stretches.len() && whole.rigid[k] {
-            continue;
-        }
-        // Stretches first..=k are one body. Heights in the re-levelled take's floor are each stretch's heights
-        // in its own (d_k = d - n.o_k), so its levels are theirs.
+    for g in bodies(&whole.rigid, stretches.len()) {
+        // Stretches g are one body. Heights in the re-levelled take's floor are each stretch's heights in its
+        // own (d_k = d - n.o_k), so its levels are theirs.
         let levels = match &whole.filtered {
-            Some((samples, filtered)) if k > first => {
-                let (a, b) = (stretches[first].0.start, stretches[k].0.end);
+            Some((samples, filtered)) if g.len() > 1 => {
+                let (a, b) = (stretches[g.start].0.start, stretches[g.end - 1].0.end);
                 let (sa, sb) = (
                     samples.frame_to_sample[a],
                     samples.frame_to_sample[b - 1] + 1,
@@ -355,14 +351,15 @@ fn pooled_body(
                         &take.roles,
                         &whole.plane,
                     ),
-                    noise: whole.noise[k].clone().unwrap_or_else(|| vec![None; nj]),
+                    noise: whole.noise[g.start]
+                        .clone()
+                        .unwrap_or_else(|| vec![None; nj]),
                     leg_m: features::leg_length(&filtered[sa * nj..sb * nj], nj, &take.roles),
                 })
             }
             _ => None,
         };
-        out.extend(std::iter::repeat_n(levels, k + 1 - first));
-        first = k + 1;
+        out.extend(std::iter::repeat_n(levels, g.len()));
     }
     out
 }
@@ -642,8 +639,8 @@ fn relevel(take: &Take, filter: &FilterSettings) -> Result<Relevelled> {
     // Each stretch is filtered once, on its own as detection filters it (the filter never reaches across a
     // break), and the re-levelled take the floor is fitted on is those stretches moved back by their jumps,
     // its gaps filled across the breaks. Filtering the re-levelled take a second time, across its breaks, was
-    // a tenth of `detect` on a take with a break (docs/benchmarks.md). Unfiltered (`FilterKind::None`, the
-    // evaluation's truth) the re-levelled take is its raw samples, as it always was.
+    // an eighth of `detect`'s instructions on a take with a break (docs/benchmarks.md). Unfiltered
+    // (`FilterKind::None`, the evaluation's truth) the re-levelled take is its raw samples, as it always was.
     let mut whole = samples.positions.clone();
     let mut prepared = Vec::with_capacity(n);
     for (k, r) in ranges.iter().enumerate() {
