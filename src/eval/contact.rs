@@ -296,6 +296,21 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
 * **The good range, 1.5-4 m of pelvis depth, from the same measurement**: the share of frames with all four foot joints over 5 cm, impossible for a walker, is 8.6-13.0 % at 1.5-3 m, 4.7-7.5 % at 3-4 m, 20.1-78.3 % beyond 4 m and 12.7-23.6 % below 1.5 m.
 * **Where the targets stand with the shipped decoder** (caveat: every setting of the table was chosen looking at these sets): walking consistency 97.29 % (target 97, met); real unambiguous 98.80 % (target 99.3, not met; the best decoder measured for it, lifted-foot cost 12, reaches 99.17 and drops walking to 96.59); CMU unambiguous 97.47 % and Bandai 96.96 % (target 98, not met); flights kept: Bandai 99.19 %, real 100 %, CMU 95.65 % (target 97, not met on CMU; the per-foot HMM keeps 96.74). All-frames accuracy moves CMU -0.10, Bandai +0.96, real +0.51 against the per-foot HMM.
 * **By motion** (unambiguous accuracy, per-foot HMM / pair without flight evidence, lifted-foot 8 / shipped): motions below the 95 % target with the shipped decoder are CMU run + sudden stop (94.74 / 83.86 / 92.28), walk on uneven terrain (91.95 / 87.93 / 90.61), stairs (93.25 / 92.50 / 93.66), side steps (96.89 / 82.42 / 93.96), Bandai walk (91.50 / 94.84 / 93.64) and walk-left (93.62 / 96.45 / 94.63). One-leg balance (99.82 -> 100.00), boxing (98.37 -> 98.85), kicks (96.86 -> 99.34), hops and jumps (99.58 -> 99.75), sit/stand (95.48 -> 95.31), dance (99.18 -> 96.91), CMU walk (98.70 -> 97.96); Bandai dash 96.39 -> 97.83, run 97.50 -> 98.23.
+* **Sit/stand's errors: a sitter's raised, still foot** (2026-12-24, on 849dad3; `B=p@0.15@0.45@12@inf@inf;
+  DECODERS="$B@0.5@0.8@0.5@0.5@14@4@0.02@0.5@0.3@0.15@0.08@0.11" FP_TAG=ms2 FP_MOTION=1 FP_ERRORS=all cargo run
+  --release --example contact`). CMU sit/stand (14_27, 14_31; 94.86 % with the shipped decoder, 2,901 pairs) has
+  149 unambiguous errors, all on CMU 14_27 ("sit on high stool, stand up"), and all false plants: the truth
+  has the foot lifted, detection plants it (118 with the right foot planted alone, 24 with the left alone, 7
+  with both). On 125 of them both feet read more than 4 cm over their levels in the Kinect-like copy and the
+  other foot more than 6 cm (e.g. 14_27 frames 64-68: left toe 23-25 cm, right toe 7.2-7.6 cm, both slow): the
+  sitter's feet are off the floor. On 115 of the 149 the SVM itself gives the foot p >= 0.45
+  (a foot 7 cm up and still reads as standing to it); 34 are the pair decoder's, which leaves a body
+  unsupported only with evidence of flight and puts the lower foot down (the per-foot methods score 95.55,
+  svm thresholded, and 95.52, svm + hmm). Measured and not kept: evidence of a seated body, both thighs
+  (hip to knee) 55-75 degrees from the floor's down direction ramped to 1, taken as flight evidence is (a
+  scratch `FP_SEATED` switch in `pipeline::flight_evidence`): sit/stand 94.86 -> 94.90, walking consistency
+  98.12 -> 97.95, real 99.12 -> 99.15, CMU 97.33 -> 97.34, Bandai and flights the same. On a high stool the
+  thighs slope rather than lie flat, and the SVM's own probability outweighs a free "none" state.
 * **Rerun on the merged code** (2026-12-22, after issues 18, 19 and 21 merged; every row below from this
   code, harness-trained models, the same folds, copies and seeds; `FP_PERTAKE=1` prints each real take's
   counts). The table above was measured on the issue-17 branch (commit 64108a2), before the track breaks of
