@@ -10,6 +10,7 @@
 //!
 //! `FP_GLITCH_KEEP=DIR` copies the clean and the glitched CSV of every take under 95 % into DIR (a folder of
 //! your own, never the repository: the copies are the research-only recordings), to rerun `detect` on them.
+//! An empty `FP_GLITCH_KEEP` keeps nothing.
 //!
 //! Each glitched copy must exit 0, give one output row per input row and one warning line on stderr, and keep
 //! the labels of the frames more than 10 frames from the glitch equal to the clean copy's on at least 95 % of
@@ -295,7 +296,9 @@ fn check_kind(g: Glitch, takes: &[PathBuf]) {
             all += 2;
             same += usize::from(lc[f].0 == lb[f].0) + usize::from(lc[f].1 == lb[f].1);
         }
-        if let Some(keep) = std::env::var_os("FP_GLITCH_KEEP") {
+        // An empty value is no folder: as a relative path it meant the working directory, the repository's
+        // root, where `git add -A` would then pick up copies of research-only takes.
+        if let Some(keep) = std::env::var_os("FP_GLITCH_KEEP").filter(|k| !k.is_empty()) {
             if (same as f64) < 0.95 * all as f64 {
                 let stem = p.file_stem().unwrap().to_string_lossy();
                 let keep = Path::new(&keep);
