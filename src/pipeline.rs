@@ -299,7 +299,7 @@ pub fn detect(take: &Take, model: &Model, opts: &DetectOptions) -> Result<Detect
         filter.kind = k;
     }
     let mut whole = relevel(take, &filter)?;
-    let stretches = cut_stretches(take, &whole);
+    let stretches = cut_stretches(take, &mut whole);
     let pooled = pooled_body(take, &whole, &stretches);
     let prepared = std::mem::take(&mut whole.prepared);
     let parts = stretches
@@ -370,18 +370,16 @@ pub fn stretch_takes(
     take: &Take,
     filter: &FilterSettings,
 ) -> Result<Vec<(std::ops::Range<usize>, Take)>> {
-    Ok(cut_stretches(take, &relevel(take, filter)?))
+    Ok(cut_stretches(take, &mut relevel(take, filter)?))
 }
 
 /// [`stretch_takes`] from the re-levelled take.
-fn cut_stretches(take: &Take, whole: &Relevelled) -> Vec<(std::ops::Range<usize>, Take)> {
+fn cut_stretches(take: &Take, whole: &mut Relevelled) -> Vec<(std::ops::Range<usize>, Take)> {
     let planes = stretch_planes(take, whole);
-    take.glitches
-        .stretches(take.n_frames())
+    std::mem::take(&mut whole.subs)
         .into_iter()
         .zip(planes)
-        .map(|(r, plane)| {
-            let mut sub = take.frames(r.clone());
+        .map(|((r, mut sub), plane)| {
             sub.floor = Some(plane);
             (r, sub)
         })
@@ -569,6 +567,9 @@ struct Relevelled {
     /// Per stretch, its samples and filtered, filled joints, as [`prepare_with`] makes them with `noise`;
     /// `None` with a floor from the file.
     prepared: Vec<Option<Prepared>>,
+    /// Each stretch as a take of its own, with the frames it covers (its floor set by [`cut_stretches`],
+    /// which takes them).
+    subs: Vec<(std::ops::Range<usize>, Take)>,
 }
 
 /// One stretch's samples and filtered joints with their gaps filled, and how many values were filled.
@@ -596,6 +597,11 @@ fn bodies(rigid: &[bool], n_stretches: usize) -> Vec<std::ops::Range<usize>> {
 fn relevel(take: &Take, filter: &FilterSettings) -> Result<Relevelled> {
     let (offsets, rigid) = stretch_offsets(take);
     let n = offsets.len();
+    let ranges = take.glitches.stretches(take.n_frames());
+    let subs: Vec<(std::ops::Range<usize>, Take)> = ranges
+        .iter()
+        .map(|r| (r.clone(), take.frames(r.clone())))
+        .collect();
     if let Some(plane) = take.floor {
         return Ok(Relevelled {
             offsets,
@@ -604,10 +610,10 @@ fn relevel(take: &Take, filter: &FilterSettings) -> Result<Relevelled> {
             filtered: None,
             noise: vec![None; n],
             prepared: vec![None; n],
+            subs,
         });
     }
     let nj = take.n_joints();
-    let ranges = take.glitches.stretches(take.n_frames());
     let mut level = take.frames(0..take.n_frames());
     for (r, o) in ranges.iter().zip(&offsets) {
         for p in &mut level.positions[r.start * nj..r.end * nj] {
@@ -643,9 +649,8 @@ fn relevel(take: &Take, filter: &FilterSettings) -> Result<Relevelled> {
     // (`FilterKind::None`, the evaluation's truth) the re-levelled take is its raw samples, as it always was.
     let mut whole = samples.positions.clone();
     let mut prepared = Vec::with_capacity(n);
-    for (k, r) in ranges.iter().enumerate() {
-        let sub = take.frames(r.clone());
-        let s = Samples::from_take(&sub);
+    for (k, (r, sub)) in subs.iter().enumerate() {
+        let s = Samples::from_take(sub);
         let mut filtered =
             denoise::denoise_joints_with(&s, filter, Some(&used), noise[k].as_deref());
         if filter.kind != FilterKind::None {
@@ -675,6 +680,7 @@ fn relevel(take: &Take, filter: &FilterSettings) -> Result<Relevelled> {
         filtered: Some((samples, whole)),
         noise,
         prepared,
+        subs,
     })
 }
 
@@ -1112,7 +1118,7 @@ mod tests {
         let t = with_break(|p, _| [p[0] + 2.0, p[1], p[2]]);
         let filter = FilterSettings::default();
         let mut whole = relevel(&t, &filter).unwrap();
-        let stretches = cut_stretches(&t, &whole);
+        let stretches = cut_stretches(&t, &mut whole);
         let pooled = pooled_body(&t, &whole, &stretches);
         let nj = t.n_joints();
         let used = filtered_joints(&t);
@@ -1182,8 +1188,9 @@ mod tests {
             "{o:?}"
         );
         let filter = FilterSettings::default();
-        let whole = relevel(&t, &filter).unwrap();
-        let pooled = pooled_body(&t, &whole, &cut_stretches(&t, &whole));
+        let mut whole = relevel(&t, &filter).unwrap();
+        let stretches = cut_stretches(&t, &mut whole);
+        let pooled = pooled_body(&t, &whole, &stretches);
         assert_eq!(pooled.len(), 2);
         let c = clean.features.levels;
         let clean_samples = Samples::from_take(&sample());
@@ -1273,8 +1280,9 @@ mod tests {
         assert_eq!(rigid, vec![false]);
         assert!((offsets[1][0] - 2.0).abs() < 0.2, "{:?}", offsets[1]);
         let filter = FilterSettings::default();
-        let whole = relevel(&t, &filter).unwrap();
-        assert!(pooled_body(&t, &whole, &cut_stretches(&t, &whole))
+        let mut whole = relevel(&t, &filter).unwrap();
+        let stretches = cut_stretches(&t, &mut whole);
+        assert!(pooled_body(&t, &whole, &stretches)
             .iter()
             .all(Option::is_none));
         // The same jump between adjacent frames stays one body's.
@@ -1312,8 +1320,9 @@ mod tests {
             / used.len() as f64;
         assert!((offsets[1][0] - mean_x).abs() < 1e-12);
         let filter = FilterSettings::default();
-        let whole = relevel(&t, &filter).unwrap();
-        assert!(pooled_body(&t, &whole, &cut_stretches(&t, &whole))
+        let mut whole = relevel(&t, &filter).unwrap();
+        let stretches = cut_stretches(&t, &mut whole);
+        assert!(pooled_body(&t, &whole, &stretches)
             .iter()
             .all(Option::is_none));
     }
