@@ -406,6 +406,32 @@ def _tukey(r, c):
     return np.where(np.abs(x) >= 1.0, 0.0, t * t)
 
 
+SEEN_SHARE_MIN = 0.5  # features.rs SEEN_SHARE_MIN
+FOOT_ROLES = ("left_toe", "right_toe", "left_ankle", "right_ankle")
+
+
+def seen_samples(tracking, j):
+    """features.rs seen_samples: per sample whether joint j's state is not Inferred (1), or None when every
+    sample counts (no inferred sample, or fewer than SEEN_SHARE_MIN seen)."""
+    if tracking is None:
+        return None
+    seen = tracking[:, j] != 1
+    k = int(seen.sum())
+    return seen if k < len(seen) and k >= SEEN_SHARE_MIN * len(seen) else None
+
+
+def seen_feet(pos, tracking, roles):
+    """pipeline.rs seen_feet: pos with the foot joints' inferred samples missing, for the floor fit."""
+    out = pos
+    for r in FOOT_ROLES:
+        seen = seen_samples(tracking, roles[r])
+        if seen is not None:
+            if out is pos:
+                out = pos.copy()
+            out[~seen, roles[r]] = np.nan
+    return out
+
+
 def ground_plane(pos, roles):
     """(normal, d): height(p) = normal . p + d."""
     pel, al, ar = pos[:, roles["pelvis"]], pos[:, roles["left_ankle"]], pos[:, roles["right_ankle"]]
@@ -620,14 +646,25 @@ def leg_length(pos, roles):
 
 
 def features(
-    times, pos, roles, normal, d, names=EXTENDED_V2, clamp=None, pooled=None, levels_out=None, leg=None
+    times,
+    pos,
+    roles,
+    normal,
+    d,
+    names=EXTENDED_V2,
+    clamp=None,
+    pooled=None,
+    levels_out=None,
+    leg=None,
+    tracking=None,
 ):
     """Per foot (left, right) an (n, len(names)) matrix of the named columns. Names of the v1 set (22 columns,
     `toe_height_min3`, `toe_speed_med5`) select v1's floor level as well; `clamp` (m, `sink_clamp`) bounds the
     relative heights from below. `pooled`, ([toe L, toe R], [ankle L, ankle R]) floor levels, replaces the
     take's own when one of them lies within POOLED_LEVEL_MATCH_M of it (features.rs `compute_with`);
     `levels_out`, a list, receives the levels used in that layout; `leg` (m) replaces the take's leg
-    length."""
+    length. `tracking` (n, nj) states: a foot joint's own level leaves its inferred samples out
+    (features.rs seen_samples)."""
     n = len(times)
     level_v1 = "toe_height_min3" in names or "toe_speed_med5" in names
     P = lambda role: pos[:, roles[role]]  # noqa: E731
@@ -644,18 +681,24 @@ def features(
 
     w_med = _time_windows(times, 0.067)
 
-    def level(v):
+    def level(v, role):
         # A joint's floor level: the 5th percentile of its height after a running median over +-0.067 s (since
-        # FEATURE_VERSION 2; v1 took the 5th percentile of the raw heights).
+        # FEATURE_VERSION 2; v1 took the 5th percentile of the raw heights); only where the sensor saw the
+        # joint when it has inferred samples to leave out.
+        seen = seen_samples(tracking, roles[role])
         if level_v1:
             m = v[np.isfinite(v)]
+        elif seen is not None:
+            lo, hi = w_med
+            m = np.array([np.median(v[lo[i] : hi[i]][seen[lo[i] : hi[i]]]) for i in np.flatnonzero(seen)])
+            m = m[np.isfinite(m)]
         else:
             m = _window_median(v, *w_med)
             m = m[np.isfinite(m)]
         return float(np.quantile(m, 0.05)) if len(m) else 0.0
 
-    toe_lv = [level(h) for h in toe_h]
-    ank_lv = [level(h) for h in ank_h]
+    toe_lv = [level(h, r) for h, r in zip(toe_h, ("left_toe", "right_toe"), strict=True)]
+    ank_lv = [level(h, r) for h, r in zip(ank_h, ("left_ankle", "right_ankle"), strict=True)]
     if pooled is not None:
         nearest = min(abs(a - b) for a, b in zip([*toe_lv, *ank_lv], [*pooled[0], *pooled[1]], strict=True))
         if nearest <= POOLED_LEVEL_MATCH_M:
@@ -771,8 +814,8 @@ def analyse(take, names, clamp=None):
     s = make_samples(take)
     filt = abf(s)
     filt = fill_missing(s.times, filt)
-    normal, d = ground_plane(filt, take.roles)
-    f = features(s.times, filt, take.roles, normal, d, names, clamp)
+    normal, d = ground_plane(seen_feet(filt, s.tracking, take.roles), take.roles)
+    f = features(s.times, filt, take.roles, normal, d, names, clamp, tracking=s.tracking)
     return s, f
 
 
@@ -1262,7 +1305,17 @@ def pooled_body(take, ranges, rigid, whole, model):
             sa, sb = s.frame_to_sample[ranges[first][0]], s.frame_to_sample[ranges[end - 1][1] - 1] + 1
             lv = []
             cols = with_gate_columns(model.names)
-            features(s.times[sa:sb], filt[sa:sb], take.roles, normal, d, cols, model.clamp, levels_out=lv)
+            features(
+                s.times[sa:sb],
+                filt[sa:sb],
+                take.roles,
+                normal,
+                d,
+                cols,
+                model.clamp,
+                levels_out=lv,
+                tracking=s.tracking[sa:sb],
+            )
             lv = (lv, noise[first], leg_length(filt[sa:sb], take.roles))
         out.extend([lv] * (end - first))
     return out
@@ -1312,7 +1365,7 @@ def stretch_planes(take, ranges, offsets, rigid, stages):
         prepared.append((ss, fill_missing(ss.times, filt)))
     t1 = time.perf_counter()
     whole = fill_missing(s.times, whole)
-    normal, d = ground_plane(whole, take.roles)
+    normal, d = ground_plane(seen_feet(whole, s.tracking, take.roles), take.roles)
     stages["samples+filter+fill"] = stages.get("samples+filter+fill", 0.0) + t1 - t0
     stages["ground"] = stages.get("ground", 0.0) + time.perf_counter() - t1
     planes = [(normal, d - float(normal @ o)) for o in offsets]
@@ -1331,11 +1384,20 @@ def detect_stretch(take, model, plane, stages, pooled=None, prepared=None):
     else:
         s, filt = prepared
     t.append(time.perf_counter())
-    normal, d = ground_plane(filt, take.roles) if plane is None else plane
+    normal, d = ground_plane(seen_feet(filt, s.tracking, take.roles), take.roles) if plane is None else plane
     t.append(time.perf_counter())
     k = len(model.names)
     f = features(
-        s.times, filt, take.roles, normal, d, with_gate_columns(model.names), model.clamp, levels, leg=leg
+        s.times,
+        filt,
+        take.roles,
+        normal,
+        d,
+        with_gate_columns(model.names),
+        model.clamp,
+        levels,
+        leg=leg,
+        tracking=s.tracking,
     )
     t.append(time.perf_counter())
     n = len(s.times)

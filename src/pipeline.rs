@@ -59,10 +59,7 @@ fn analyse_with(
             filtered,
             filled,
         }) => {
-            let ground = ground::ground(
-                &ground_input(take, &filtered, samples.n_joints)?,
-                take.floor,
-            );
+            let ground = fit_ground(take, &samples, &filtered)?;
             (samples, filtered, filled, ground)
         }
         None => prepare_with(take, filter, pooled.map(|p| p.noise.as_slice()))?,
@@ -76,6 +73,7 @@ fn analyse_with(
         &ground.plane,
         pooled.map(|p| &p.levels),
         pooled.map(|p| p.leg_m),
+        Some(&samples.tracking),
     );
     Ok(Analysis {
         samples,
@@ -103,11 +101,46 @@ fn prepare_with(
     let used = filtered_joints(take);
     let mut filtered = denoise::denoise_joints_with(&samples, filter, Some(&used), noise);
     let filled = sampling::fill_missing(&samples.times, &mut filtered, samples.n_joints);
-    let ground = ground::ground(
-        &ground_input(take, &filtered, samples.n_joints)?,
-        take.floor,
-    );
+    let ground = fit_ground(take, &samples, &filtered)?;
     Ok((samples, filtered, filled, ground))
+}
+
+/// The floor of `filtered` (the file's when the take has one), fitted where the feet were seen ([`seen_feet`]).
+fn fit_ground(take: &Take, samples: &Samples, filtered: &[Vec3]) -> Result<Ground> {
+    let seen = seen_feet(take, samples, filtered);
+    Ok(ground::ground(
+        &ground_input(take, seen.as_deref().unwrap_or(filtered), samples.n_joints)?,
+        take.floor,
+    ))
+}
+
+/// `filtered` with the foot joints' inferred samples left out (missing), for the floor fit, where a joint keeps
+/// enough seen ones ([`features::seen_samples`]); `None` (fit on `filtered` itself) where no foot joint has
+/// any to leave out. The fit takes the lower toe of every sample and Kinect's guesses for an unseen toe lie
+/// decimetres off: on the physical track's copies that simulate tracking states the floor came out under the
+/// seen stances and the height gate held planted feet lifted (docs/evaluation.md, "The floor where the feet
+/// were seen").
+fn seen_feet(take: &Take, samples: &Samples, filtered: &[Vec3]) -> Option<Vec<Vec3>> {
+    let nj = samples.n_joints;
+    let mut out: Option<Vec<Vec3>> = None;
+    for r in [
+        Role::LeftToe,
+        Role::RightToe,
+        Role::LeftAnkle,
+        Role::RightAnkle,
+    ] {
+        let Some(j) = take.joint(r) else { continue };
+        let Some(seen) = features::seen_samples(Some(&samples.tracking), nj, j) else {
+            continue;
+        };
+        let o = out.get_or_insert_with(|| filtered.to_vec());
+        for (i, s) in seen.iter().enumerate() {
+            if !s {
+                o[i * nj + j] = [f64::NAN; 3];
+            }
+        }
+    }
+    out
 }
 
 /// The floor fit's input from a take's filtered, filled samples.
@@ -350,6 +383,7 @@ fn pooled_body(
                         nj,
                         &take.roles,
                         &whole.plane,
+                        Some(&samples.tracking[sa * nj..sb * nj]),
                     ),
                     noise: whole.noise[g.start]
                         .clone()
@@ -672,7 +706,8 @@ fn relevel(take: &Take, filter: &FilterSettings) -> Result<Relevelled> {
         }));
     }
     sampling::fill_missing(&samples.times, &mut whole, nj);
-    let ground = ground::ground(&ground_input(take, &whole, nj)?, None);
+    // take.floor is None here (a file's floor returned above).
+    let ground = fit_ground(take, &samples, &whole)?;
     Ok(Relevelled {
         offsets,
         rigid,
@@ -1086,12 +1121,65 @@ fn plant_events(plants: [Vec<(usize, usize)>; 2], times: &[f64]) -> Vec<GaitEven
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::take::{Break, BreakKind};
+    use crate::take::{Break, BreakKind, Tracking};
 
     fn sample() -> Take {
         let p =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/sample/cmu_02_01_walk.bvh");
         crate::take::read(&p, &Default::default()).unwrap()
+    }
+
+    /// Kinect's guesses for an unseen foot joint (`Inferred`) lie centimetres to decimetres off. Marked as
+    /// guesses they move neither the floor nor the joint's floor level; the same positions marked `Tracked`
+    /// pull both down, and every stance then reads high.
+    #[test]
+    fn the_floor_and_the_levels_are_measured_where_the_feet_were_seen() {
+        let clean = sample();
+        let (nf, nj) = (clean.n_frames(), clean.n_joints());
+        let filter = FilterSettings::default();
+        let base = analyse(&clean, &filter).unwrap();
+        let up = base.ground.plane.normal;
+        let toes = [Role::LeftToe, Role::RightToe].map(|r| clean.joint(r).unwrap());
+        // A third of each toe's frames, in runs of 10, guessed 15 cm under where the toe was.
+        let guessed_frame = |f: usize| (f / 10).is_multiple_of(3);
+        let mut guessed = clean.clone();
+        for f in (0..nf).filter(|f| guessed_frame(*f)) {
+            for &j in &toes {
+                let p = guessed.positions[f * nj + j];
+                guessed.positions[f * nj + j] = crate::geom::sub(p, crate::geom::scale(up, 0.15));
+                guessed.tracking[f * nj + j] = Tracking::Inferred;
+            }
+        }
+        let mut blind = guessed.clone();
+        for t in &mut blind.tracking {
+            *t = Tracking::Tracked;
+        }
+        let seen = analyse(&guessed, &filter).unwrap();
+        let unseen = analyse(&blind, &filter).unwrap();
+        // Toe heights over the toe's level on the frames not guessed (nor beside a guess, where the filter and
+        // the running median mix the two): as the clean take's where the guesses are known, centimetres
+        // higher where they are taken for seen positions.
+        let keep: Vec<usize> = (0..nf)
+            .filter(|f| (f.saturating_sub(3)..(f + 4).min(nf)).all(|g| !guessed_frame(g)))
+            .collect();
+        assert!(keep.len() > nf / 4);
+        for foot in 0..2 {
+            let col = |a: &Analysis| a.features.column(foot, "toe_height_rel").unwrap();
+            let (b, s, u) = (col(&base), col(&seen), col(&unseen));
+            let gap = |x: &[f64]| {
+                let mut d: Vec<f64> = keep.iter().map(|&f| x[f] - b[f]).collect();
+                crate::geom::median(&mut d).unwrap()
+            };
+            let (gs, gu) = (gap(&s), gap(&u));
+            assert!(
+                gs.abs() < 0.01,
+                "foot {foot}: seen toe heights moved {gs} m"
+            );
+            assert!(
+                gu > 0.05,
+                "foot {foot}: guesses taken for seen moved the toe heights only {gu} m"
+            );
+        }
     }
 
     /// The sample with every joint from mid-take on moved by `f(frame, joint position, pelvis position)`,

@@ -475,8 +475,9 @@ fn physical_track_copies_carry_truth_and_write_the_agreed_layout() {
 #[test]
 fn the_shipped_decoder_keeps_its_accuracy_on_the_force_plate_walks() {
     // The physical track with the embedded model and its own decoder, as `footplant eval --physical` scores
-    // its first row: 95.84 % per frame on 2026-12-24 since the floor fit's annealed start (94.70 % before it;
-    // docs/evaluation.md, "Physical track"). The lifted-foot cost shipped before, 8 over 5-10 cm, charged
+    // its first row: 96.77 % per frame on 2026-12-24 since the floor and the foot levels are measured where the
+    // feet were seen (95.84 % before it, 94.70 % before the floor fit's annealed start; docs/evaluation.md,
+    // "Physical track"). The lifted-foot cost shipped before, 8 over 5-10 cm, charged
     // standing feet the copies read 5-8 cm up.
     use footplant::eval::physical;
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
@@ -500,7 +501,7 @@ fn the_shipped_decoder_keeps_its_accuracy_on_the_force_plate_walks() {
         r.counts.accuracy()
     };
     let shipped = score(None);
-    assert!(shipped >= 0.955, "{shipped}");
+    assert!(shipped >= 0.965, "{shipped}");
     let before = score(Some(footplant::detect::support::SupportSettings {
         foot_lift_cost: 8.0,
         foot_lift_lo_m: 0.05,

@@ -27,7 +27,7 @@
 //! normal for a real pelvis joint sitting above the hips.
 
 use crate::geom::{self, Vec3};
-use crate::take::{Plane, Role, RoleMap};
+use crate::take::{Plane, Role, RoleMap, Tracking};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -278,24 +278,65 @@ fn windows(times: &[f64], half: f64) -> Vec<(usize, usize)> {
 /// sample windows of [`windows`]). Without the median, single-frame downward jitter and Kinect's foot-joint
 /// snaps set the level, and every height of a noisy take reads a few centimetres too high (measured in
 /// docs/evaluation.md).
-fn floor_level(v: &[f64], w067: &[(usize, usize)], buf: &mut Vec<f64>) -> f64 {
-    let mut m: Vec<f64> = (0..v.len())
-        .map(|i| {
-            buf.clear();
-            buf.extend_from_slice(&v[w067[i].0..w067[i].1]);
-            geom::median(buf).unwrap_or(v[i])
-        })
-        .collect();
+fn floor_level(
+    v: &[f64],
+    seen: Option<&[bool]>,
+    w067: &[(usize, usize)],
+    buf: &mut Vec<f64>,
+) -> f64 {
+    let mut m: Vec<f64> = match seen {
+        // Only the samples where the sensor saw the joint, their medians over the seen samples of the window.
+        Some(k) => (0..v.len())
+            .filter(|i| k[*i])
+            .map(|i| {
+                buf.clear();
+                buf.extend((w067[i].0..w067[i].1).filter(|j| k[*j]).map(|j| v[j]));
+                geom::median(buf).unwrap_or(v[i])
+            })
+            .collect(),
+        None => (0..v.len())
+            .map(|i| {
+                buf.clear();
+                buf.extend_from_slice(&v[w067[i].0..w067[i].1]);
+                geom::median(buf).unwrap_or(v[i])
+            })
+            .collect(),
+    };
     geom::quantile(&mut m, 0.05).unwrap_or(0.0)
 }
 
-/// The foot joints' own floor levels, as [`compute`] measures them, without the features (inputs as there).
+/// The share of a foot joint's samples that must be seen (not `Inferred`) for its floor level and the floor
+/// fit to leave its inferred samples out. Kinect marks a joint `Inferred` where it cannot see it and puts it
+/// where its body model guesses; for the feet that guess lies off by centimetres to decimetres (the
+/// simulator's calibration on real Kinect takes: the toe's inferred runs sit sigma 10 cm off vertically, and at
+/// 1.25-1.75 m from the sensor 75-92 % of toe samples are inferred). A 5th-percentile level and a floor fitted
+/// on the lower toe take the guesses that lie low, and every seen stance then reads centimetres up
+/// (docs/evaluation.md, "The floor where the feet were seen"). Below this share the guesses are most of what
+/// there is, and every sample counts as before.
+pub const SEEN_SHARE_MIN: f64 = 0.5;
+
+/// Per sample, whether the sensor saw joint `j` (its state is not `Inferred`; missing samples, filled from
+/// their neighbours, count as before), or `None` when every sample counts: no states, no inferred sample, or
+/// fewer than [`SEEN_SHARE_MIN`] of them seen.
+pub fn seen_samples(tracking: Option<&[Tracking]>, n_joints: usize, j: usize) -> Option<Vec<bool>> {
+    let t = tracking?;
+    let n = t.len() / n_joints.max(1);
+    let seen: Vec<bool> = (0..n)
+        .map(|i| t[i * n_joints + j] != Tracking::Inferred)
+        .collect();
+    let k = seen.iter().filter(|b| **b).count();
+    (k < n && k as f64 >= SEEN_SHARE_MIN * n as f64).then_some(seen)
+}
+
+/// The foot joints' own floor levels, as [`compute_with`] measures them, without the features (inputs as there;
+/// `tracking` the samples' states, sample-major like `positions`).
 pub fn floor_levels(
     times: &[f64],
     positions: &[Vec3],
     n_joints: usize,
     roles: &RoleMap,
     plane: &Plane,
+    tracking: Option<&[Tracking]>,
 ) -> FloorLevels {
     let n = times.len();
     let w067 = windows(times, 0.067);
@@ -305,7 +346,8 @@ pub fn floor_levels(
         let h: Vec<f64> = (0..n)
             .map(|i| plane.height(positions[i * n_joints + j]))
             .collect();
-        floor_level(&h, &w067, &mut buf)
+        let seen = seen_samples(tracking, n_joints, j);
+        floor_level(&h, seen.as_deref(), &w067, &mut buf)
     };
     FloorLevels {
         toe: [
@@ -329,7 +371,9 @@ pub fn compute(
     roles: &RoleMap,
     plane: &Plane,
 ) -> Features {
-    compute_with(set, times, positions, n_joints, roles, plane, None, None)
+    compute_with(
+        set, times, positions, n_joints, roles, plane, None, None, None,
+    )
 }
 
 /// The take's leg length (hip-knee plus knee-ankle, the median over samples and both legs; 0.8 when the roles
@@ -352,7 +396,9 @@ pub fn leg_length(positions: &[Vec3], n_joints: usize, roles: &RoleMap) -> f64 {
 }
 
 /// [`compute`], with the foot joints' floor levels taken from `pooled` when one of the take's own lies within
-/// [`POOLED_LEVEL_MATCH_M`] of it, and the leg length from `leg` when given.
+/// [`POOLED_LEVEL_MATCH_M`] of it, and the leg length from `leg` when given. With `tracking` (the samples'
+/// states, sample-major like `positions`), a foot joint's own level leaves its inferred samples out
+/// ([`seen_samples`]).
 #[allow(clippy::too_many_arguments)]
 pub fn compute_with(
     set: FeatureSet,
@@ -363,6 +409,7 @@ pub fn compute_with(
     plane: &Plane,
     pooled: Option<&FloorLevels>,
     leg: Option<f64>,
+    tracking: Option<&[Tracking]>,
 ) -> Features {
     let n = times.len();
     let get = |r: Role| roles.get(r).unwrap_or(0);
@@ -403,11 +450,14 @@ pub fn compute_with(
     let w133 = windows(times, 0.133);
     let w200 = windows(times, 0.2);
     let mut buf: Vec<f64> = Vec::new();
-    let mut level = |v: &Vec<f64>| floor_level(v, &w067, &mut buf);
+    let mut level = |v: &Vec<f64>, j: usize| {
+        let seen = seen_samples(tracking, n_joints, j);
+        floor_level(v, seen.as_deref(), &w067, &mut buf)
+    };
     let mut own = FloorLevels::default();
     for fi in 0..2 {
-        own.toe[fi] = level(&toe_h[fi]);
-        own.ankle[fi] = level(&ank_h[fi]);
+        own.toe[fi] = level(&toe_h[fi], feet[fi].toe);
+        own.ankle[fi] = level(&ank_h[fi], feet[fi].ankle);
     }
     let levels = match pooled {
         Some(p) if own.nearest(p) <= POOLED_LEVEL_MATCH_M => *p,
