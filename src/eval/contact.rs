@@ -653,6 +653,26 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   100, all unchanged; **Bandai 97.49 -> 98.11 %** (walk 94.16 -> 96.14, walk-left 96.08 -> 96.90); the physical
   track 94.70 -> 95.84 % with the default model as it was (retrained on the new fit: 95.73 %, and the glitch test
   worse; not taken, "The floor fit's start").
+* **The floor where the feet were seen** (2026-12-24; measured in "Physical track", last item). The floor fit and
+  each foot joint's floor level leave out the samples Kinect marks `Inferred` (its guesses), where at least half
+  of the joint's samples are seen. The embedded model and the cached models unchanged (`FP_TAG=ms2`, the command
+  of "A standing foot's height"): **walking 98.12 -> 98.74 %**, slide p90 11.5 cm (the same), real unambiguous
+  99.12 -> 99.19 % (target 99.3, still not met), CMU 97.33 -> 97.59 %, **Bandai 98.11 -> 99.11 %** (target 98:
+  met on Bandai, not on CMU), flights kept 96.14 / 99.59 / 100 -> 96.01 / 97.97 / 100 (Bandai run 98.82 -> 97.35
+  %), all frames 91.75 / 93.89 / 99.12 -> 92.05 / 94.90 / 99.19; the physical track 95.84 -> 96.77 %, now above
+  every gaitkit method. Motions still under 95 %: CMU run + sudden stop 92.28, uneven terrain 86.59, stairs
+  93.54, sit/stand 94.83. With the models trained on the new levels (`FP_TAG=seen1`, the same command, every
+  model retrained; `footplant eval --protocol` gives the same figures, "Issue 17 tracks: contact" above): walking
+  98.67 %, real unambiguous 99.22 % (target 99.3: **not met**), **CMU 98.00 %** (target 98: met, at the
+  target exactly), Bandai 99.07 %, flights kept 96.38 / 97.97 / 100 % (CMU under the 97 % target, as before),
+  all frames 92.45 / 94.87 / 99.22; by motion, stairs 93.54 -> 95.70, side steps 96.52, boxing 99.52, and still
+  under 95 %: run + sudden stop 92.28, uneven terrain 88.51, sit/stand 94.90. Those are the figures of the
+  current code's own training. The embedded model was **not** retrained: the same recipe on the new levels
+  (`scripts/train_default_model.sh` into a scratch file: 1,489 support vectors, gamma 1/42 against the embedded
+  model's 1,521 and 1/21) gives the physical track 96.43 % (WBDS19 96.27, WBDS42 97.35, btk 95.91, matt 94.44,
+  plugin 96.40, gaitalytics 92.75), 0.05 points under BIKE's first version, against the embedded model's 96.77 %;
+  so the lead over gaitkit there is within what a retrain moves. As with the floor fit's start (1bf0614, put back
+  in 4ca67b8), the embedded model stays the one of 4e4e897.
 "#;
 
 fn pct(c: &Counts) -> String {
