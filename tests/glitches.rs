@@ -3,7 +3,8 @@
 //! skips and passes. Nothing from the data is written outside a temporary directory made at test time.
 //!
 //! Each take is read by the engine, written back as a `frame,time,<Joint>X,...` CSV in metres (the layout the
-//! engine writes for takes it did not read from a CSV), once clean and once per glitch:
+//! engine writes for takes it did not read from a CSV; with a `<Joint>_state` column per joint where the take's
+//! sensor marked joints inferred or missing), once clean and once per glitch:
 //! * a scrambled frame: the joints reversed in order and the body scaled 4x about its centre;
 //! * every joint 2 m to the side from mid-take on;
 //! * 15 frames of zeros (Kinect's "no body").
@@ -156,10 +157,20 @@ fn glitched_csv(t: &Take, g: Glitch) -> String {
             }
         }
     }
+    // A take whose sensor marked joints inferred keeps its states (the floor and the foot levels leave the
+    // inferred samples out): a `<Joint>_state` column per joint, 0 missing, 1 inferred, 2 tracked. Takes
+    // without any keep the position-only layout.
+    let states = t
+        .tracking
+        .iter()
+        .any(|s| *s != footplant::take::Tracking::Tracked);
     let mut s = String::from("frame,time");
     for n in &t.joint_names {
         let n = n.replace([',', ' ', '(', ')'], "");
         write!(s, ",{n}X,{n}Y,{n}Z").unwrap();
+        if states {
+            write!(s, ",{n}_state").unwrap();
+        }
     }
     s.push('\n');
     for f in 0..nf {
@@ -171,6 +182,9 @@ fn glitched_csv(t: &Take, g: Glitch) -> String {
             } else {
                 // Not empty cells: a row of only empty cells would read as blank.
                 s.push_str(",nan,nan,nan");
+            }
+            if states {
+                write!(s, ",{}", t.tracking[f * nj + j] as u8).unwrap();
             }
         }
         s.push('\n');

@@ -284,7 +284,7 @@ fn floor_level(
     w067: &[(usize, usize)],
     buf: &mut Vec<f64>,
 ) -> f64 {
-    let mut m: Vec<f64> = match seen {
+    let mut m: Vec<f64> = match seen.filter(|k| k.len() == v.len()) {
         // Only the samples where the sensor saw the joint, their medians over the seen samples of the window.
         Some(k) => (0..v.len())
             .filter(|i| k[*i])
