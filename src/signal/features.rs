@@ -284,24 +284,21 @@ fn floor_level(
     w067: &[(usize, usize)],
     buf: &mut Vec<f64>,
 ) -> f64 {
-    let mut m: Vec<f64> = match seen.filter(|k| k.len() == v.len()) {
-        // Only the samples where the sensor saw the joint, their medians over the seen samples of the window.
-        Some(k) => (0..v.len())
-            .filter(|i| k[*i])
-            .map(|i| {
-                buf.clear();
-                buf.extend((w067[i].0..w067[i].1).filter(|j| k[*j]).map(|j| v[j]));
-                geom::median(buf).unwrap_or(v[i])
-            })
-            .collect(),
-        None => (0..v.len())
-            .map(|i| {
-                buf.clear();
-                buf.extend_from_slice(&v[w067[i].0..w067[i].1]);
-                geom::median(buf).unwrap_or(v[i])
-            })
-            .collect(),
-    };
+    // With a seen mask, only the samples where the sensor saw the joint, each the median of the seen samples of
+    // its window.
+    let seen = seen.filter(|k| k.len() == v.len());
+    let mut m: Vec<f64> = (0..v.len())
+        .filter(|&i| seen.is_none_or(|k| k[i]))
+        .map(|i| {
+            let (a, b) = w067[i];
+            buf.clear();
+            match seen {
+                Some(k) => buf.extend((a..b).filter(|&j| k[j]).map(|j| v[j])),
+                None => buf.extend_from_slice(&v[a..b]),
+            }
+            geom::median(buf).unwrap_or(v[i])
+        })
+        .collect();
     geom::quantile(&mut m, 0.05).unwrap_or(0.0)
 }
 
