@@ -36,6 +36,10 @@
 //! * `FP_DEPTHERR=LO:HI` (with `FP_ERRORS`): also print, per take, the unambiguous pairs and errors with the
 //!   pelvis LO-HI metres from the sensor and outside (`DEPTH name out N E in N E`; other values: 0.8:4.5,
 //!   Kinect's tracking range).
+//! * `FP_TRUTH_RAW=1`: score the CMU and Bandai copies on a narrower unambiguous truth: a pair also needs the
+//!   strict and the loose rule's frame decisions before their segment clean-up (no plant under 0.1 s dropped,
+//!   no gap filled; `train::labels::reference_raw_with`) to give its label; prints, per motion, the pairs and
+//!   the first decoder's errors this leaves out (`RAWOUT`).
 //! * `FP_DEPTH=1`: print, per 0.5 m band of pelvis depth on the real v2 walks, frames and the share of foot
 //!   joints not tracked, then exit.
 use footplant::detect::classify::Method;
@@ -181,6 +185,9 @@ fn main() -> footplant::Result<()> {
                 ];
             }
         }
+    }
+    if std::env::var("FP_TRUTH_RAW").is_ok() {
+        truth_raw(data, &mut pd)?;
     }
     let slips = std::env::var("FP_SLIPS").is_ok();
     let mut subjects: Vec<String> = pd.cmu.iter().map(|c| c.subject.clone()).collect();
@@ -339,6 +346,61 @@ fn main() -> footplant::Result<()> {
 
 /// Frames and the share of foot joints (toes, ankles) not tracked, per 0.5 m band of pelvis depth, on the real
 /// Kinect v2 walks.
+/// `FP_TRUTH_RAW`: each CMU and Bandai copy's unambiguous truth keeps only the pairs whose clean frame the
+/// strict and the loose limits decide as the label before the segment clean-up (carried to the copy's times
+/// as the labels are).
+fn truth_raw(data: &std::path::Path, pd: &mut experiment::ProtocolData) -> footplant::Result<()> {
+    use footplant::train::labels as lb;
+    let narrow = |clean: &footplant::take::Take,
+                  copy_times: &[f64],
+                  u: &mut footplant::train::labels::Truth|
+     -> footplant::Result<usize> {
+        let s = lb::reference_raw_with(clean, lb::STRICT_HEIGHT_M, lb::STRICT_SPEED_MPS)?;
+        let o = lb::reference_raw_with(clean, lb::LOOSE_HEIGHT_M, lb::LOOSE_SPEED_MPS)?;
+        let mut out = 0;
+        for foot in 0..2 {
+            let carry =
+                |l: &[bool]| footplant::simulate::resample_labels(&clean.times, l, copy_times);
+            let (s, o) = (carry(&s[foot]), carry(&o[foot]));
+            for (i, v) in u[foot].iter_mut().enumerate() {
+                if let Some(l) = *v {
+                    if s[i] != l || o[i] != l {
+                        *v = None;
+                        out += 1;
+                    }
+                }
+            }
+        }
+        Ok(out)
+    };
+    let mut left_out: std::collections::BTreeMap<String, usize> = Default::default();
+    for clip in &mut pd.cmu {
+        let clean = footplant::take::read(
+            &data.join(format!("mocap/cmu/{}.bvh", clip.name)),
+            &Default::default(),
+        )?;
+        for (ci, (t, _)) in clip.copies.iter().enumerate() {
+            let n = narrow(&clean, &t.times, &mut clip.unambiguous[ci])?;
+            *left_out.entry(format!("CMU {}", clip.motion)).or_default() += n;
+        }
+    }
+    for et in &mut pd.bandai {
+        let stem = et.name.split('#').next().unwrap_or(&et.name).to_string();
+        let clean = footplant::take::read(
+            &data.join(format!("mocap/bandai/{stem}.bvh")),
+            &Default::default(),
+        )?;
+        if let Some(u) = et.tracks.unambiguous.as_mut() {
+            let n = narrow(&clean, &et.take.times, u)?;
+            *left_out.entry(format!("Bandai {}", et.motion)).or_default() += n;
+        }
+    }
+    for (m, n) in &left_out {
+        println!("RAWOUT {m}: {n} pairs left out");
+    }
+    Ok(())
+}
+
 fn depth_report(pd: &experiment::ProtocolData) {
     use footplant::take::{Role, Tracking};
     let mut bands: std::collections::BTreeMap<i64, [usize; 4]> = Default::default();

@@ -30,6 +30,35 @@ pub const LOOSE_SPEED_MPS: f64 = 0.8;
 
 /// The reference rule with other height (metres) and speed (m/s) limits.
 pub fn reference_labels_with(take: &Take, height_m: f64, speed_mps: f64) -> Result<[Vec<bool>; 2]> {
+    let (raw, a) = reference_raw_samples(take, height_m, speed_mps)?;
+    let ends = a.samples.end_times(&take.times);
+    Ok(raw.map(|r| {
+        let c = segments::clean_spans(
+            &r,
+            &a.samples.times,
+            &ends,
+            &SegmentSettings {
+                min_plant_s: 0.1,
+                max_gap_s: 0.05,
+            },
+        );
+        a.samples.expand(&c)
+    }))
+}
+
+/// [`reference_labels_with`] before its segment clean-up (no plant dropped for its length, no gap filled), per
+/// input frame: what the height and speed limits alone say of each frame.
+pub fn reference_raw_with(take: &Take, height_m: f64, speed_mps: f64) -> Result<[Vec<bool>; 2]> {
+    let (raw, a) = reference_raw_samples(take, height_m, speed_mps)?;
+    Ok(raw.map(|r| a.samples.expand(&r)))
+}
+
+/// The reference rule's per-sample decisions before clean-up, and the unfiltered analysis they come from.
+fn reference_raw_samples(
+    take: &Take,
+    height_m: f64,
+    speed_mps: f64,
+) -> Result<([Vec<bool>; 2], pipeline::Analysis)> {
     let a = pipeline::analyse(
         take,
         &FilterSettings {
@@ -38,9 +67,7 @@ pub fn reference_labels_with(take: &Take, height_m: f64, speed_mps: f64) -> Resu
         },
     )?;
     let f = &a.features;
-    let mut out: [Vec<bool>; 2] = Default::default();
-    let ends = a.samples.end_times(&take.times);
-    for foot in 0..2 {
+    let raw = [0, 1].map(|foot| {
         let col = |n: &str| f.column(foot, n).unwrap_or_default();
         let (th, ah, ts, as_) = (
             col("toe_height_rel"),
@@ -48,23 +75,13 @@ pub fn reference_labels_with(take: &Take, height_m: f64, speed_mps: f64) -> Resu
             col("f9_toe_speed"),
             col("f10_ankle_speed"),
         );
-        let raw: Vec<bool> = (0..f.n)
+        (0..f.n)
             .map(|i| {
                 (th[i] < height_m && ts[i] < speed_mps) || (ah[i] < height_m && as_[i] < speed_mps)
             })
-            .collect();
-        let c = segments::clean_spans(
-            &raw,
-            &a.samples.times,
-            &ends,
-            &SegmentSettings {
-                min_plant_s: 0.1,
-                max_gap_s: 0.05,
-            },
-        );
-        out[foot] = a.samples.expand(&c);
-    }
-    Ok(out)
+            .collect::<Vec<bool>>()
+    });
+    Ok((raw, a))
 }
 
 /// Per frame and foot: Some(planted) where known, None where the labels leave the frame out.
@@ -223,4 +240,34 @@ pub fn full_truth(labels: &[Vec<bool>; 2]) -> Truth {
         labels[0].iter().map(|b| Some(*b)).collect(),
         labels[1].iter().map(|b| Some(*b)).collect(),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_labels_are_the_raw_rule_after_its_clean_up() {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/sample/cmu_02_01_walk.bvh");
+        let t = crate::take::read(&p, &Default::default()).unwrap();
+        let raw = reference_raw_with(&t, REF_HEIGHT_M, REF_SPEED_MPS).unwrap();
+        let lab = reference_labels(&t).unwrap();
+        let s = SegmentSettings {
+            min_plant_s: 0.1,
+            max_gap_s: 0.05,
+        };
+        for foot in 0..2 {
+            assert_eq!(raw[foot].len(), t.n_frames());
+            // A walk: the limits alone plant and lift each foot.
+            assert!(raw[foot].iter().any(|b| *b) && raw[foot].iter().any(|b| !*b));
+            assert_eq!(segments::clean(&raw[foot], &t.times, &s), lab[foot]);
+        }
+        // Stricter limits plant a subset of the frames the looser ones plant, frame by frame.
+        let strict = reference_raw_with(&t, STRICT_HEIGHT_M, STRICT_SPEED_MPS).unwrap();
+        let loose = reference_raw_with(&t, LOOSE_HEIGHT_M, LOOSE_SPEED_MPS).unwrap();
+        for foot in 0..2 {
+            assert!(strict[foot].iter().zip(&loose[foot]).all(|(s, l)| !s || *l));
+            assert!(strict[foot].iter().zip(&loose[foot]).any(|(s, l)| !s && *l));
+        }
+    }
 }
