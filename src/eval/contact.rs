@@ -673,6 +673,49 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   plugin 96.40, gaitalytics 92.75), 0.05 points under BIKE's first version, against the embedded model's 96.77 %;
   so the lead over gaitkit there is within what a retrain moves. As with the floor fit's start (1bf0614, put back
   in 4ca67b8), the embedded model stays the one of 4e4e897.
+* **Where the CMU shortfall lies: the truth's own clean-up, and feet the reference rule calls lifted**
+  (2026-12-24, on d0ac232; cached models `FP_TAG=seen1`). Two readings of the shipped decoder's 532 CMU
+  unambiguous errors, with `FP_ERRORS=all` and with the new `FP_TRUTH_RAW=1` (both with the command of "The floor
+  where the feet were seen" above, `DECODERS` extended by `,h@0.15@0.45,t@0.5`).
+  * **Plants the reference rule's clean-up erased.** The rule drops plants under 0.1 s *before* it fills gaps
+    up to 0.05 s (`train::labels`). On the clean clip of CMU 16_08 (run, sudden stop) the left foot stands
+    0.3-1.1 cm over its level from 0.63 to 0.79 s, its toe at 0.07-0.5 m/s except two one-frame speed spikes
+    of the 120 Hz markers (2.4 and 1.5 m/s); the spikes cut the stance into pieces of 0.075 and 0.083 s, the
+    clean-up drops both, and the strict, shipped and loose rules all label the foot lifted, so ruling 3 counts
+    it as beyond doubt. The detector plants it (p 0.83-0.94 in all three copies): 18 of the 22 errors of run +
+    sudden stop are these frames. `FP_TRUTH_RAW=1` also asks, of each pair, that the strict and the loose
+    limits decide the clean frame as its label *before* the clean-up (`train::labels::reference_raw_with`); it
+    leaves out 502 of the 26,592 CMU pairs (walk with turn 93, dance 81, boxing 78, side steps + backwards walk
+    75, walk 42, run/jog 21, long stride 21, hop + jumps 18, side steps 18, sudden stop 12, and fewer) and 14 of
+    the 7,601 Bandai pairs. On what is left:
+
+    | decoder | CMU unambiguous | Bandai unambiguous | flights kept CMU / Bandai / real | run + sudden stop | uneven terrain | sit/stand |
+    |---|---|---|---|---|---|---|
+    | pair decoder (shipped), ruling 3 as written | 98.00 | 99.07 | 96.38 / 97.97 / 100 | 92.28 | 88.51 | 94.90 |
+    | pair decoder (shipped), raw limits agreeing too | 98.40 | 99.06 | **98.47** / 97.93 / 100 | **96.34** | 90.06 | 94.90 |
+    | per-foot HMM, raw limits agreeing too | 98.97 | 98.51 | 98.47 / 100 / 100 | 96.34 | 100.00 | 98.90 |
+    | threshold at 0.5, raw limits agreeing too | 98.82 | 97.93 | 98.60 / 100 / 100 | 96.34 | 100.00 | 98.86 |
+
+    The CMU flights target (97 %) is then met, and run + sudden stop rises over 95 %: their shortfall is frames
+    where the rule's duration clean-up overrules its own height and speed limits. Ruling 3 is the owner's
+    definition, so the protocol and the tables above keep it as written; this is reported, not adopted.
+  * **Feet the reference rule calls lifted while they carry the body.** 355 of the 532 errors are on pairs
+    whose truth has *both* feet lifted and where the pair decoder plants one: CMU 14_27 (sit on a high stool)
+    138, 03_01 (walk on uneven terrain) 60, 05_11 (dance, pirouette) 39, 16_08 18, 09_12 18, 14_21 (climb 3
+    steps) 17, 127_13 13, 14_02 12, and fewer elsewhere. Two kinds, which want opposite answers:
+    * On 03_01 and 14_21 the walker stands on a raised surface (`../shared/data/mocap/cmu/SOURCE.txt` says so).
+      On 03_01's clean clip the left toe stands 23-27 cm over the take's floor level at 0.05-0.5 m/s from 2.9 to
+      3.6 s while the right foot swings, and the rule labels both feet lifted for 0.6 s: a walker with no foot
+      down, which ruling 1 (contact wins) contradicts. The per-foot methods score 98.28 % there as ruling 3 is
+      written (100 % with the raw limits agreeing) because they leave both feet up. The pair decoder keeps a foot down, but the lower one, the swinging right foot at 8 cm, not
+      the standing left foot at 23 cm. Under ruling 3 as written no decoder gains by planting the right foot
+      (the left is "lifted" too), so the truth, not the detector, sets that figure.
+    * On 14_27 the sitter's feet are off the floor and the seat carries the body, so the truth is right and the
+      pair decoder's support is wrong. The pelvis does not tell a high stool from standing: over 14_27 it stands
+      0.92-0.93 leg lengths over the floor while seated, against 0.89-1.12 (median) over the CMU clips and 0.91
+      for 08_07's long strides (scratch print of the filtered pelvis height over `features::leg_length`, not kept).
+      The thigh-angle cue measured before ("Sit/stand's errors" above) fired on few of these frames. The
+      per-foot HMM leaves those feet up (98.90 %).
 "#;
 
 fn pct(c: &Counts) -> String {
