@@ -949,6 +949,62 @@ def flight_evidence(toe, ankle, pelvis, times, st):
     return np.maximum(lift, fall)
 
 
+def _upper_median_windows(x, lo, hi):
+    """Per sample i, the upper median (sorted index len // 2) of the finite values of x[lo[i]:hi[i]]; NaN
+    where none is finite (as src/detect/support.rs `seated_evidence` takes it)."""
+    n = len(x)
+    w = int((hi - lo).max()) if n else 0
+    idx = lo[:, None] + np.arange(w)[None, :]
+    inside = idx < hi[:, None]
+    v = np.where(inside, x[np.minimum(idx, n - 1)], np.nan)
+    v = np.where(np.isfinite(v), v, np.nan)
+    k = np.isfinite(v).sum(axis=1)
+    srt = np.sort(v, axis=1)  # NaN sort last
+    pick = np.take_along_axis(srt, np.minimum(k // 2, max(w - 1, 0))[:, None], axis=1)[:, 0]
+    return np.where(k > 0, pick, np.nan)
+
+
+def seated_evidence(low, pelvis_h, along, leg, times, st):
+    """src/detect/support.rs `seated_evidence`: 1 where, over +-`seated_span_s`, both feet's lower joints
+    stay up (median over `seated_lift_m`), the pelvis moves under `seated_still_mps` along the floor and
+    stands under `seated_reach_legs` leg lengths over the lower foot: a seat holds the body."""
+    n = len(times)
+    lift = st.get("seated_lift_m", 0.05)
+    if (
+        lift <= 0.0
+        or n == 0
+        or not (np.isfinite(leg) and leg > 0.0)
+        or pelvis_h is None
+        or len(pelvis_h) != n
+    ):
+        return np.zeros(n)
+    span = st.get("seated_span_s", 0.5)
+    lo = np.searchsorted(times, times - span, side="left")
+    hi = np.searchsorted(times, times + span, side="right")
+    a, b = along[lo], along[hi - 1]
+    dt = times[hi - 1] - times[lo]
+    dx, dy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        still = (dt > 0.0) & (
+            np.sqrt(dx * dx + dy * dy) / np.where(dt > 0.0, dt, 1.0) < st.get("seated_still_mps", 0.15)
+        )
+        both = np.isfinite(low[0]) & np.isfinite(low[1])
+        reach = (pelvis_h - np.minimum(low[0], low[1])) / leg
+        near = both & (reach < st.get("seated_reach_legs", 0.8))
+        m0 = _upper_median_windows(low[0], lo, hi)
+        m1 = _upper_median_windows(low[1], lo, hi)
+        up = (m0 > lift) & (m1 > lift)
+    return np.where(still & near & up, 1.0, 0.0)
+
+
+def plane_axes(u):
+    """src/geom.rs `plane_axes`: two unit vectors perpendicular to u and to each other."""
+    a = np.array([1.0, 0.0, 0.0]) if abs(u[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    e1 = np.cross(u, a)
+    e1 = e1 / np.sqrt(e1 @ e1)
+    return e1, np.cross(u, e1)
+
+
 def unsupported_costs(ev, times, st):
     """src/detect/support.rs `unsupported_costs`: the cost of "neither foot planted" per sample; small within
     `context_s` of flight evidence, `unsupported_cost` elsewhere."""
@@ -1024,11 +1080,16 @@ def decode_pair(p, times, none_cost, planted_cost, switch_time_s, threshold):
     return out
 
 
-def support_decide(p, times, ends, toe, ankle, pelvis, smoothing):
+def support_decide(p, times, ends, toe, ankle, pelvis, smoothing, along=None, leg=None):
     """src/pipeline.rs `support_decisions`: the pair decoder, the per-foot clean-up, then the decoder's
-    support put back where the clean-up left both feet up without evidence of flight (`keep_support`)."""
+    support put back where the clean-up left both feet up without evidence of flight (`keep_support`).
+    `along`: the pelvis's two coordinates along the floor, `leg` the features' leg length (seated
+    evidence)."""
     st = smoothing["support"]
     ev = flight_evidence(toe, ankle, pelvis, times, st)
+    if along is not None and leg is not None and st.get("seated_lift_m", 0.05) > 0.0:
+        low = [np.minimum(toe[f], ankle[f]) for f in range(2)]
+        ev = np.maximum(ev, seated_evidence(low, pelvis, along, leg, times, st))
     costs = unsupported_costs(ev, times, st)
     c = max(st["foot_lift_cost"], 0.0)
     # Model files from before the clear-lift cost lack its fields; the engine's serde defaults are these.
@@ -1415,7 +1476,13 @@ def detect_stretch(take, model, plane, stages, pooled=None, prepared=None):
         toe = [x[:, cols.index("toe_height_rel")] for x in f]
         ankle = [x[:, cols.index("ankle_height_rel")] for x in f]
         pelvis = filt[:, take.roles["pelvis"]] @ normal + d
-        decided = support_decide(pfs, s.times, s.ends, toe, ankle, pelvis, model.smoothing)
+        e1, e2 = plane_axes(normal)
+        pp = filt[:, take.roles["pelvis"]]
+        along = np.stack([pp @ e1, pp @ e2], axis=1)
+        leg_used = leg if leg is not None else leg_length(filt, take.roles)
+        decided = support_decide(
+            pfs, s.times, s.ends, toe, ankle, pelvis, model.smoothing, along=along, leg=leg_used
+        )
     else:
         decided = [clean_spans(decide(pf, s.times, model.smoothing), s.times, s.ends) for pf in pfs]
     for foot in range(2):

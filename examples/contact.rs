@@ -13,7 +13,9 @@
 //!   the ballistic evidence's lowest-joint height (unset: the shipped 0.02 m), `@RS@RV` the rise a fall
 //!   needs (the pelvis rising at RV m/s within RS s before; unset: the shipped 0.5 s, 0.3 m/s; `@0@0`: no
 //!   rise needed, the decoder before it), `@CLH@FLLO@FLHI` the clear-lift ramp's top and the lifted-foot
-//!   ramp (unset: the shipped 0.15, 0.08-0.11 m). Unset fields take the build's shipped values, so a row
+//!   ramp (unset: the shipped 0.15, 0.08-0.11 m), `@SL@SS@SV@SR` the seated evidence (both feet's median lower
+//!   joint over SL metres within +-SS s, the pelvis moving under SV m/s and under SR leg lengths over the lower
+//!   foot; unset: the shipped values, SL 0 off). Unset fields take the build's shipped values, so a row
 //!   measured before 4e4e897 (lifted-foot ramp 5-10 cm) is reproduced with `@0.15@0.05@0.10` added. Default:
 //!   the shipped HMM,
 //!   the pair decoder without flight evidence and with the default evidence.
@@ -84,6 +86,10 @@ fn decoders() -> Vec<(String, Row)> {
                         clear_lift_hi_m: opt(15, shipped.clear_lift_hi_m),
                         foot_lift_lo_m: opt(16, shipped.foot_lift_lo_m),
                         foot_lift_hi_m: opt(17, shipped.foot_lift_hi_m),
+                        seated_lift_m: opt(18, shipped.seated_lift_m),
+                        seated_span_s: opt(19, shipped.seated_span_s),
+                        seated_still_mps: opt(20, shipped.seated_still_mps),
+                        seated_reach_legs: opt(21, shipped.seated_reach_legs),
                         ..Default::default()
                     }),
                 ),

@@ -42,6 +42,19 @@ pub fn dist2(a: Vec3, b: Vec3) -> f64 {
 }
 /// Unit vector, or zero for a zero vector.
 #[inline]
+/// Two unit vectors perpendicular to the unit vector `u` and to each other: axes of the plane whose normal is
+/// `u`.
+pub fn plane_axes(u: Vec3) -> (Vec3, Vec3) {
+    let a = if u[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 0.0, 1.0]
+    };
+    let e1 = normalize(cross(u, a));
+    let e2 = cross(u, e1);
+    (e1, e2)
+}
+
 pub fn normalize(a: Vec3) -> Vec3 {
     let n = norm(a);
     if n > 0.0 {

@@ -270,7 +270,11 @@ impl Model {
             && ok(sp.foot_lift_lo_m)
             && ok(sp.foot_lift_hi_m)
             && ok(sp.clear_lift_cost)
-            && ok(sp.clear_lift_hi_m))
+            && ok(sp.clear_lift_hi_m)
+            && ok(sp.seated_lift_m)
+            && ok(sp.seated_span_s)
+            && ok(sp.seated_still_mps)
+            && ok(sp.seated_reach_legs))
         {
             return Err(bad(
                 "smoothing.support (finite, 0 or more)",

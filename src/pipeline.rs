@@ -278,13 +278,43 @@ pub fn flight_evidence(
             .collect(),
         None => Vec::new(),
     };
-    crate::detect::support::flight_evidence(
+    let mut ev = crate::detect::support::flight_evidence(
         [&t0, &t1],
         [&a0, &a1],
         &pelvis,
         &analysis.samples.times,
         settings,
-    )
+    );
+    if settings.seated_lift_m > 0.0 {
+        if let Some(j) = take.joint(Role::Pelvis) {
+            let plane = &analysis.ground.plane;
+            // Two coordinates along the floor: the pelvis with its height along the normal taken out, on two
+            // axes of the plane.
+            let (u, w) = crate::geom::plane_axes(plane.normal);
+            let along: Vec<[f64; 2]> = (0..f.n)
+                .map(|i| {
+                    let p = analysis.filtered[i * nj + j];
+                    [crate::geom::dot(p, u), crate::geom::dot(p, w)]
+                })
+                .collect();
+            let low = |t: &[f64], a: &[f64]| -> Vec<f64> {
+                t.iter().zip(a).map(|(x, y)| x.min(*y)).collect()
+            };
+            let (l0, l1) = (low(&t0, &a0), low(&t1, &a1));
+            let seated = crate::detect::support::seated_evidence(
+                [&l0, &l1],
+                &pelvis,
+                &along,
+                f.leg_m,
+                &analysis.samples.times,
+                settings,
+            );
+            for (e, s) in ev.iter_mut().zip(seated) {
+                *e = e.max(s);
+            }
+        }
+    }
+    ev
 }
 
 /// Both feet's per-sample decisions from the pair decoder, after the segment clean-up (see

@@ -104,6 +104,17 @@ pub struct SupportSettings {
     /// 0 switches it off.
     pub clear_lift_cost: f64,
     pub clear_lift_hi_m: f64,
+    /// Seated evidence (`super::support::seated_evidence`): a body held by a seat, not by its feet. Full
+    /// evidence on a sample where, over +-`seated_span_s`, the median height of each foot's lower joint (toe
+    /// or ankle, over its floor level) is above `seated_lift_m`, the pelvis moves less than
+    /// `seated_still_mps` along the floor (net, over the same span), and the pelvis stands less than
+    /// `seated_reach_legs` leg lengths over the lower foot (knees bent under a seat: a stander's and a
+    /// walker's pelvis stands about 1.1 leg lengths over the foot it stands on). `seated_lift_m` 0 switches it
+    /// off.
+    pub seated_lift_m: f64,
+    pub seated_span_s: f64,
+    pub seated_still_mps: f64,
+    pub seated_reach_legs: f64,
 }
 
 impl Default for SupportSettings {
@@ -116,7 +127,12 @@ impl Default for SupportSettings {
         // after 8 over 5-10 cm), the ballistic ramp (0.5-0.8 g, after 0.6-0.9) and the flight context's cost
         // (0.5, after 1) were chosen together on a 36-point grid: the point no worse than the decoder before on
         // any of the protocol's tracks with the largest summed gain (docs/evaluation.md, "A standing foot's
-        // height"); chosen on the evaluation sets themselves, like the threshold.
+        // height"); chosen on the evaluation sets themselves, like the threshold. The seated evidence (feet
+        // over 5 cm, median over +-0.5 s; pelvis under 0.8 leg lengths over the lower foot, between a sitter's
+        // 0.58-0.99, median 0.68, on CMU 14_27 and a stander's or walker's 1.0-1.1; pelvis under 0.15 m/s along
+        // the floor) was set from those distributions before it was scored; 0.3 m/s let a Kinect v2 walker who
+        // starts slowly 4.5 m from the sensor, where it reads the skeleton compressed, count as seated
+        // (docs/evaluation.md, "A seated body").
         SupportSettings {
             unsupported_cost: 12.0,
             lift_lo_m: 0.0,
@@ -134,6 +150,10 @@ impl Default for SupportSettings {
             foot_lift_hi_m: 0.11,
             clear_lift_cost: 4.0,
             clear_lift_hi_m: 0.15,
+            seated_lift_m: 0.05,
+            seated_span_s: 0.5,
+            seated_still_mps: 0.15,
+            seated_reach_legs: 0.8,
         }
     }
 }
@@ -157,6 +177,10 @@ pub const NO_FLIGHT_EVIDENCE: SupportSettings = SupportSettings {
     foot_lift_hi_m: 0.10,
     clear_lift_cost: 0.0,
     clear_lift_hi_m: 0.15,
+    seated_lift_m: 0.0,
+    seated_span_s: 0.5,
+    seated_still_mps: 0.15,
+    seated_reach_legs: 0.8,
 };
 
 /// Decide planted / not per sample.

@@ -85,6 +85,72 @@ pub fn flight_evidence(
         .collect()
 }
 
+/// Per-sample evidence (0 or 1) that a seat, not the feet, holds the body ([`SupportSettings::seated_lift_m`]):
+/// `low[foot]` the lower of each foot's toe and ankle heights over their floor levels (metres), `pelvis_h` the
+/// pelvis height over the floor (metres), `pelvis_along` its position along the floor (two coordinates in the
+/// floor plane, metres), `leg_m` the leg length, at sample `times`. A walker or a stander whose feet Kinect
+/// reads high moves, or stands on straight legs; a sitter's feet stay up while the pelvis rests low over them
+/// (CMU 14_27, "sit on high stool": 0.58-0.99 leg lengths over the lower foot, median 0.68; docs/evaluation.md,
+/// "A seated body"). Non-finite inputs, or the evidence switched off, give 0.
+pub fn seated_evidence(
+    low: [&[f64]; 2],
+    pelvis_h: &[f64],
+    pelvis_along: &[[f64; 2]],
+    leg_m: f64,
+    times: &[f64],
+    s: &SupportSettings,
+) -> Vec<f64> {
+    let n = times.len();
+    let mut out = vec![0.0; n];
+    if s.seated_lift_m <= 0.0
+        || !(leg_m.is_finite() && leg_m > 0.0)
+        || pelvis_h.len() != n
+        || pelvis_along.len() != n
+        || low[0].len() != n
+        || low[1].len() != n
+    {
+        return out;
+    }
+    let mut buf = Vec::new();
+    let mut median = |v: &[f64]| -> f64 {
+        buf.clear();
+        buf.extend(v.iter().copied().filter(|x| x.is_finite()));
+        if buf.is_empty() {
+            return f64::NAN;
+        }
+        let k = buf.len() / 2;
+        *buf.select_nth_unstable_by(k, f64::total_cmp).1
+    };
+    let (mut lo, mut hi) = (0, 0);
+    for i in 0..n {
+        // The samples within +-span of sample i (two pointers: times increase).
+        while times[lo] < times[i] - s.seated_span_s {
+            lo += 1;
+        }
+        while hi < n && times[hi] <= times[i] + s.seated_span_s {
+            hi += 1;
+        }
+        // The two cheap tests first: a walker fails the first, a stander the second.
+        let (a, b) = (pelvis_along[lo], pelvis_along[hi - 1]);
+        let dt = times[hi - 1] - times[lo];
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        if !(dt > 0.0 && (dx * dx + dy * dy).sqrt() / dt < s.seated_still_mps) {
+            continue;
+        }
+        if !(low[0][i].is_finite() && low[1][i].is_finite()) {
+            continue;
+        }
+        let reach = (pelvis_h[i] - low[0][i].min(low[1][i])) / leg_m;
+        if reach.is_nan() || reach >= s.seated_reach_legs {
+            continue;
+        }
+        if median(&low[0][lo..hi]) > s.seated_lift_m && median(&low[1][lo..hi]) > s.seated_lift_m {
+            out[i] = 1.0;
+        }
+    }
+    out
+}
+
 /// Per sample, whether the pelvis rose at [`SupportSettings::ballistic_rise_mps`] or faster (`vel`, its
 /// vertical velocity per sample) at some sample within [`SupportSettings::ballistic_rise_s`] before it (that
 /// sample included); all true with the gate off.
@@ -322,6 +388,71 @@ mod tests {
             assert_eq!(supported, !(40..45).contains(&i), "sample {i}");
         }
         assert!((20..30).all(|i| d[1][i] || d[0][i]));
+    }
+
+    #[test]
+    fn a_seat_holds_a_body_whose_feet_stay_up_under_a_low_pelvis() {
+        let s = SupportSettings::default();
+        let n = 90;
+        let t = times(n);
+        let leg = 0.85;
+        // Seated: both feet 7 and 20 cm up, the pelvis 0.6 m over the floor (0.62 leg lengths over the lower
+        // foot), still.
+        let l0 = vec![0.07; n];
+        let l1 = vec![0.20; n];
+        let pel = vec![0.6; n];
+        let still = vec![[0.0, 2.0]; n];
+        let e = seated_evidence([&l0, &l1], &pel, &still, leg, &t, &s);
+        assert!(e.iter().all(|v| *v == 1.0));
+        // Standing on straight legs with feet Kinect reads high: the pelvis 0.95 m over them.
+        let e = seated_evidence([&l0, &l1], &vec![0.95 + 0.07; n], &still, leg, &t, &s);
+        assert!(e.iter().all(|v| *v == 0.0));
+        // A walker (1.2 m/s along the floor), pelvis low as above: no seat.
+        let walk: Vec<[f64; 2]> = t.iter().map(|x| [1.2 * x, 2.0]).collect();
+        let e = seated_evidence([&l0, &l1], &pel, &walk, leg, &t, &s);
+        assert!(e.iter().all(|v| *v == 0.0));
+        // One foot down most of each window (a squat, a crouch): no seat, whatever the pelvis.
+        let down: Vec<f64> = (0..n)
+            .map(|i| if i % 5 == 0 { 0.07 } else { 0.01 })
+            .collect();
+        let e = seated_evidence([&down, &l1], &pel, &still, leg, &t, &s);
+        assert!(e.iter().all(|v| *v == 0.0));
+        // A foot unknown: no evidence; switched off: none.
+        let nan = vec![f64::NAN; n];
+        assert!(seated_evidence([&nan, &l1], &pel, &still, leg, &t, &s)
+            .iter()
+            .all(|v| *v == 0.0));
+        let off = SupportSettings {
+            seated_lift_m: 0.0,
+            ..s
+        };
+        assert!(seated_evidence([&l0, &l1], &pel, &still, leg, &t, &off)
+            .iter()
+            .all(|v| *v == 0.0));
+        // Through the decoder: without the seat's evidence the lower foot is planted; with it, neither.
+        let p = [vec![0.01; n], vec![0.01; n]];
+        let none_without = unsupported_costs(&vec![0.0; n], &t, &s);
+        let ev = seated_evidence([&l0, &l1], &pel, &still, leg, &t, &s);
+        let none_with = unsupported_costs(&ev, &t, &s);
+        let lift = [foot_lift_costs(&l0, &l0, &s), foot_lift_costs(&l1, &l1, &s)];
+        let d = decode_pair(
+            [&p[0], &p[1]],
+            &t,
+            &none_without,
+            [&lift[0], &lift[1]],
+            0.15,
+            0.45,
+        );
+        assert!(d[0].iter().all(|b| *b) && d[1].iter().all(|b| !*b));
+        let d = decode_pair(
+            [&p[0], &p[1]],
+            &t,
+            &none_with,
+            [&lift[0], &lift[1]],
+            0.15,
+            0.45,
+        );
+        assert!(d[0].iter().all(|b| !*b) && d[1].iter().all(|b| !*b));
     }
 
     #[test]

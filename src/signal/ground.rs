@@ -117,17 +117,6 @@ pub fn skeleton_up(g: &GroundInput) -> Vec3 {
     }
 }
 
-fn basis(u: Vec3) -> (Vec3, Vec3) {
-    let a = if u[0].abs() < 0.9 {
-        [1.0, 0.0, 0.0]
-    } else {
-        [0.0, 0.0, 1.0]
-    };
-    let e1 = geom::normalize(geom::cross(u, a));
-    let e2 = geom::cross(u, e1);
-    (e1, e2)
-}
-
 fn tukey(r: f64, c: f64) -> f64 {
     let x = r / c;
     if x.abs() >= 1.0 {
@@ -194,7 +183,7 @@ pub fn ground(g: &GroundInput, file_plane: Option<Plane>) -> Ground {
             tilt_from_skeleton_deg: tilt(&fp),
         };
     }
-    let (e1, e2) = basis(u);
+    let (e1, e2) = geom::plane_axes(u);
     let horizontal = Plane { normal: u, d: 0.0 };
     let first: Vec<Vec3> = toes.iter().filter_map(|t| lower(&horizontal, t)).collect();
     let mut heights: Vec<f64> = first.iter().map(|p| geom::dot(u, *p)).collect();
