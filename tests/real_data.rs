@@ -591,3 +591,51 @@ fn a_skeleton_that_snaps_down_as_tracking_starts_leaves_the_walker_supported() {
     let det = pipeline::detect(&t, &old, &DetectOptions::default()).unwrap();
     assert!((4..=12).any(|f| !det.labels[0][f] && !det.labels[1][f]));
 }
+
+#[test]
+fn a_sitter_on_a_high_stool_is_held_by_the_seat_not_by_a_foot() {
+    let Some(root) = data_dir() else { return };
+    let p = root.join("mocap/cmu/14_27.bvh");
+    if !p.is_file() {
+        eprintln!("skipping: {} not found", p.display());
+        return;
+    }
+    let t = take::read(&p, &Default::default()).unwrap();
+    // CMU 14_27, "sit on high stool, stand up": frames where the reference rule has both feet lifted for at
+    // least a second (the sitter's feet off the floor), measured on the clean clip itself.
+    let truth = footplant::train::labels::reference_labels(&t).unwrap();
+    let n = t.n_frames();
+    let both_up: Vec<bool> = (0..n).map(|f| !truth[0][f] && !truth[1][f]).collect();
+    let fps = 120;
+    let seated: Vec<usize> = (fps / 2..n.saturating_sub(fps / 2))
+        .filter(|&f| both_up[f - fps / 2..f + fps / 2].iter().all(|b| *b))
+        .collect();
+    assert!(
+        seated.len() > 600,
+        "{} seated frames: the clip holds a long sit",
+        seated.len()
+    );
+    let model = Model::embedded().unwrap();
+    let unplanted = |d: &Detection| {
+        seated
+            .iter()
+            .filter(|&&f| !d.labels[0][f] && !d.labels[1][f])
+            .count() as f64
+            / seated.len() as f64
+    };
+    let det = pipeline::detect(&t, &model, &DetectOptions::default()).unwrap();
+    let mut off = model.clone();
+    off.smoothing.support.seated_lift_m = 0.0;
+    let det_off = pipeline::detect(&t, &off, &DetectOptions::default()).unwrap();
+    eprintln!(
+        "{} seated frames, neither foot planted on {:.4} (without the seated evidence {:.4})",
+        seated.len(),
+        unplanted(&det),
+        unplanted(&det_off)
+    );
+    // Measured on the clean clip (2026-12-24): 1,271 seated frames, neither foot planted on 0.8938 of them,
+    // 0.8718 without the seated evidence (the lower foot kept down for the body). The Kinect-like copies,
+    // whose feet read higher, gain more: docs/evaluation.md, "A seated body".
+    assert!(unplanted(&det) > 0.88, "{}", unplanted(&det));
+    assert!(unplanted(&det_off) + 0.01 < unplanted(&det));
+}
