@@ -716,6 +716,52 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
       for 08_07's long strides (scratch print of the filtered pelvis height over `features::leg_length`, not kept).
       The thigh-angle cue measured before ("Sit/stand's errors" above) fired on few of these frames. The
       per-foot HMM leaves those feet up (98.90 %).
+* **A seated body** (2026-12-24, adb9965; `support::seated_evidence`). The pair decoder's "neither foot planted"
+  needed evidence of flight; a body on a seat needs none either, and the sitter's lifted feet were the 138
+  sit/stand errors above. The decoder now also takes as evidence a sample where, over +-0.5 s, both feet's
+  lower joints stay up (median over 5 cm), the pelvis moves less than 0.15 m/s along the floor (net over the
+  same second) and stands less than 0.8 leg lengths over the lower foot. The last is what tells a sitter from a
+  stander whose feet Kinect reads high: over the Kinect-like copies (`footplant simulate`, seed 1, every CMU and
+  Bandai clip; a scratch print, not kept), on the samples whose feet both read up for a second, the pelvis
+  stands 0.58-0.99 leg lengths over the lower foot (5th to 95th percentile; median 0.68) on CMU 14_27; the 5th
+  percentile of the other CMU clips is 0.91-1.11, but for the stairs (14_21, 0.78) and the crouches of the hops
+  and jumps (49_02, 0.61), and Bandai's dashes and runs, bent forward, 0.84-0.93. The three values were set from
+  those distributions before the decoder was scored, except the speed: at 0.3 m/s a Kinect v2 walker who starts
+  slowly 4.3-4.6 m from the sensor (UCalgary sub5 Run4, frames 24-39), where it reads the skeleton compressed
+  (pelvis 0.6 leg lengths over the feet), counted as seated, and the sitter's pelvis is still: 0.15. Harness,
+  cached models (`FP_TAG=seen1`, the command of "The floor where the feet were seen" with `@0.05@0.5@0.15@0.8`
+  appended to the shipped decoder's fields, `@SL@SS@SV@SR`):
+
+  | seated evidence | walking | real unambiguous | CMU unambiguous | Bandai unambiguous | flights kept CMU / Bandai / real | sit/stand | all frames CMU |
+  |---|---|---|---|---|---|---|---|
+  | none (the decoder before) | 98.67 | 99.22 | 98.00 | 99.07 | 96.38 / 97.97 / 100 | 94.90 | 92.45 |
+  | **shipped: 5 cm, +-0.5 s, 0.15 m/s, 0.8 legs** | 98.67 | 99.22 | **98.10** | 99.07 | 96.38 / 97.97 / 100 | **95.86** | 92.58 |
+  | the same at 0.3 m/s | 98.67 | 99.22 | 98.11 | 99.07 | 96.38 / 97.97 / 100 | 95.90 | 92.61 |
+  | the same at 0.1 m/s | 98.67 | 99.22 | 98.10 | 99.07 | 96.38 / 97.97 / 100 | 95.83 | 92.55 |
+  | 0.3 m/s, 0.85 legs | 98.67 | 99.25 | 98.12 | 99.07 | 96.38 / 97.97 / 100 | 96.04 | 92.62 |
+  | 0.3 m/s, 4 cm | 98.67 | 99.22 | 98.11 | 99.07 | 96.38 / 97.97 / 100 | 95.90 | 92.61 |
+  | 0.3 m/s, +-0.75 s | 98.67 | 99.22 | 98.07 | 99.07 | 96.38 / 97.97 / 100 | 95.90 | 92.58 |
+
+  Sit/stand rises over the 95 % target; every other motion and track keeps its figure to the last digit but
+  stairs at +-0.75 s (95.70 -> 95.17; at +-0.5 s unchanged). The Python peer (`benches/sklearn_pipeline.py`,
+  `seated_evidence`) decides as the engine does: `check-shipped` on 14_27's seed-1 copy agrees on every label
+  but the three frames next to the six joint positions the engine masks as implausible (320-325), which the
+  peer does not mask (it did not before either). The test `a_sitter_on_a_high_stool_is_held_by_the_seat_not_by_a_foot`
+  (tests/real_data.rs) checks the clean clip: neither foot planted on 89.4 % of its 1,271 seated frames
+  against 87.2 % without the evidence.
+
+  `footplant eval --protocol` rerun on it ("Issue 17 tracks: contact" above) gives the harness's figures: CMU
+  unambiguous 98.00 -> 98.10 %, sit/stand 94.90 -> 95.86 % (all frames 89.81 -> 91.26 %), every other issue 17
+  figure and every other row unchanged. The physical track (`footplant eval --physical ../shared/data`) is
+  unchanged to the last digit (96.77 %: its walkers move), and so is issue 18's glitch test (`cargo test
+  --release --test glitches -- --nocapture`: 43,470 / 43,323 / 39,124 frame-feet, 0 / 0 / 2 takes under 95 %).
+  What it changes on real files (`detect` with the builds before and after on every file under
+  `../shared/data`, outputs compared): 5 of 225, all from one foot planted to neither. CMU 14_27's clean
+  clip, 42 seated frames (right). Four Kinect takes, 22 frames, none a sitter's (wrong, and where the sensor
+  cannot measure the feet): UCalgary sub6 Run1 (14 frames, 0.83-1.0 m from the Kinect v2, where its feet are out
+  of view), sub6 Run2 (3, 0.89 m), sub7 Run1 (3, 4.46 m), and UTKinect s02_e01 (2, frame ids 1290-1296 of its
+  "pickUp", a Kinect v1 skeleton bent over). None of these frames is in a scored track: the walking track keeps
+  1.5-4 m, and no truth labels them.
 "#;
 
 fn pct(c: &Counts) -> String {
