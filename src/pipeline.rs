@@ -257,7 +257,8 @@ pub fn sample_scores(
 
 /// Per-sample evidence of flight for the pair decoder (`crate::detect::support::flight_evidence`): the feet's toe and
 /// ankle heights over their floor levels from the features, the pelvis height over the fitted floor from the
-/// filtered positions (no pelvis role: no ballistic evidence).
+/// filtered positions (no pelvis role: no ballistic evidence). The evidence of a seat
+/// (`crate::detect::support::seated_evidence`) counts as flight's does: neither foot need carry a seated body.
 pub fn flight_evidence(
     analysis: &Analysis,
     take: &Take,
