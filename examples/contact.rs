@@ -40,8 +40,8 @@
 //!   Kinect's tracking range).
 //! * `FP_TRUTH_RAW=1`: score the CMU and Bandai copies on a narrower unambiguous truth: a pair also needs the
 //!   strict and the loose rule's frame decisions before their segment clean-up (no plant under 0.1 s dropped,
-//!   no gap filled; `train::labels::reference_raw_with`) to give its label; prints, per motion, the pairs and
-//!   the first decoder's errors this leaves out (`RAWOUT`).
+//!   no gap filled; `train::labels::reference_raw_with`) to give its label; prints, per motion, the pairs
+//!   this leaves out (`RAWOUT`).
 //! * `FP_DEPTH=1`: print, per 0.5 m band of pelvis depth on the real v2 walks, frames and the share of foot
 //!   joints not tracked, then exit.
 use footplant::detect::classify::Method;
@@ -350,19 +350,24 @@ fn main() -> footplant::Result<()> {
     Ok(())
 }
 
-/// Frames and the share of foot joints (toes, ankles) not tracked, per 0.5 m band of pelvis depth, on the real
-/// Kinect v2 walks.
 /// `FP_TRUTH_RAW`: each CMU and Bandai copy's unambiguous truth keeps only the pairs whose clean frame the
 /// strict and the loose limits decide as the label before the segment clean-up (carried to the copy's times
 /// as the labels are).
 fn truth_raw(data: &std::path::Path, pd: &mut experiment::ProtocolData) -> footplant::Result<()> {
     use footplant::train::labels as lb;
+    // The strict and the loose rule's frame decisions, once per clean clip; `narrow` carries them to a copy's
+    // times and leaves out the pairs they do not both decide as labelled, returning how many.
+    let raw = |clean: &footplant::take::Take| -> footplant::Result<[[Vec<bool>; 2]; 2]> {
+        Ok([
+            lb::reference_raw_with(clean, lb::STRICT_HEIGHT_M, lb::STRICT_SPEED_MPS)?,
+            lb::reference_raw_with(clean, lb::LOOSE_HEIGHT_M, lb::LOOSE_SPEED_MPS)?,
+        ])
+    };
     let narrow = |clean: &footplant::take::Take,
+                  [s, o]: &[[Vec<bool>; 2]; 2],
                   copy_times: &[f64],
                   u: &mut footplant::train::labels::Truth|
-     -> footplant::Result<usize> {
-        let s = lb::reference_raw_with(clean, lb::STRICT_HEIGHT_M, lb::STRICT_SPEED_MPS)?;
-        let o = lb::reference_raw_with(clean, lb::LOOSE_HEIGHT_M, lb::LOOSE_SPEED_MPS)?;
+     -> usize {
         let mut out = 0;
         for foot in 0..2 {
             let carry =
@@ -377,7 +382,7 @@ fn truth_raw(data: &std::path::Path, pd: &mut experiment::ProtocolData) -> footp
                 }
             }
         }
-        Ok(out)
+        out
     };
     let mut left_out: std::collections::BTreeMap<String, usize> = Default::default();
     for clip in &mut pd.cmu {
@@ -385,8 +390,9 @@ fn truth_raw(data: &std::path::Path, pd: &mut experiment::ProtocolData) -> footp
             &data.join(format!("mocap/cmu/{}.bvh", clip.name)),
             &Default::default(),
         )?;
+        let so = raw(&clean)?;
         for (ci, (t, _)) in clip.copies.iter().enumerate() {
-            let n = narrow(&clean, &t.times, &mut clip.unambiguous[ci])?;
+            let n = narrow(&clean, &so, &t.times, &mut clip.unambiguous[ci]);
             *left_out.entry(format!("CMU {}", clip.motion)).or_default() += n;
         }
     }
@@ -397,7 +403,7 @@ fn truth_raw(data: &std::path::Path, pd: &mut experiment::ProtocolData) -> footp
             &Default::default(),
         )?;
         if let Some(u) = et.tracks.unambiguous.as_mut() {
-            let n = narrow(&clean, &et.take.times, u)?;
+            let n = narrow(&clean, &raw(&clean)?, &et.take.times, u);
             *left_out.entry(format!("Bandai {}", et.motion)).or_default() += n;
         }
     }
@@ -407,6 +413,8 @@ fn truth_raw(data: &std::path::Path, pd: &mut experiment::ProtocolData) -> footp
     Ok(())
 }
 
+/// Frames and the share of foot joints (toes, ankles) not tracked, per 0.5 m band of pelvis depth, on the real
+/// Kinect v2 walks.
 fn depth_report(pd: &experiment::ProtocolData) {
     use footplant::take::{Role, Tracking};
     let mut bands: std::collections::BTreeMap<i64, [usize; 4]> = Default::default();

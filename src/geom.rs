@@ -42,6 +42,15 @@ pub fn dist2(a: Vec3, b: Vec3) -> f64 {
 }
 /// Unit vector, or zero for a zero vector.
 #[inline]
+pub fn normalize(a: Vec3) -> Vec3 {
+    let n = norm(a);
+    if n > 0.0 {
+        scale(a, 1.0 / n)
+    } else {
+        [0.0; 3]
+    }
+}
+
 /// Two unit vectors perpendicular to the unit vector `u` and to each other: axes of the plane whose normal is
 /// `u`.
 pub fn plane_axes(u: Vec3) -> (Vec3, Vec3) {
@@ -53,15 +62,6 @@ pub fn plane_axes(u: Vec3) -> (Vec3, Vec3) {
     let e1 = normalize(cross(u, a));
     let e2 = cross(u, e1);
     (e1, e2)
-}
-
-pub fn normalize(a: Vec3) -> Vec3 {
-    let n = norm(a);
-    if n > 0.0 {
-        scale(a, 1.0 / n)
-    } else {
-        [0.0; 3]
-    }
 }
 #[inline]
 pub fn is_present(a: Vec3) -> bool {

@@ -273,7 +273,8 @@ pub fn flight_evidence(
         col(1, "ankle_height_rel"),
     );
     let nj = analysis.samples.n_joints;
-    let pelvis: Vec<f64> = match take.joint(Role::Pelvis) {
+    let pelvis_joint = take.joint(Role::Pelvis);
+    let pelvis: Vec<f64> = match pelvis_joint {
         Some(j) => (0..f.n)
             .map(|i| analysis.ground.plane.height(analysis.filtered[i * nj + j]))
             .collect(),
@@ -287,7 +288,7 @@ pub fn flight_evidence(
         settings,
     );
     if settings.seated_lift_m > 0.0 {
-        if let Some(j) = take.joint(Role::Pelvis) {
+        if let Some(j) = pelvis_joint {
             let plane = &analysis.ground.plane;
             // Two coordinates along the floor: the pelvis with its height along the normal taken out, on two
             // axes of the plane.

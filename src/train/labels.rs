@@ -15,6 +15,11 @@ use std::path::Path;
 
 pub const REF_HEIGHT_M: f64 = 0.04;
 pub const REF_SPEED_MPS: f64 = 0.5;
+/// The reference rule's segment clean-up: plants under 0.1 s dropped, then gaps up to 0.05 s filled.
+pub const REF_SEGMENTS: SegmentSettings = SegmentSettings {
+    min_plant_s: 0.1,
+    max_gap_s: 0.05,
+};
 
 /// Reference labels per input frame, [left, right].
 pub fn reference_labels(take: &Take) -> Result<[Vec<bool>; 2]> {
@@ -33,15 +38,7 @@ pub fn reference_labels_with(take: &Take, height_m: f64, speed_mps: f64) -> Resu
     let (raw, a) = reference_raw_samples(take, height_m, speed_mps)?;
     let ends = a.samples.end_times(&take.times);
     Ok(raw.map(|r| {
-        let c = segments::clean_spans(
-            &r,
-            &a.samples.times,
-            &ends,
-            &SegmentSettings {
-                min_plant_s: 0.1,
-                max_gap_s: 0.05,
-            },
-        );
+        let c = segments::clean_spans(&r, &a.samples.times, &ends, &REF_SEGMENTS);
         a.samples.expand(&c)
     }))
 }
@@ -252,10 +249,7 @@ mod tests {
         let t = crate::take::read(&p, &Default::default()).unwrap();
         let raw = reference_raw_with(&t, REF_HEIGHT_M, REF_SPEED_MPS).unwrap();
         let lab = reference_labels(&t).unwrap();
-        let s = SegmentSettings {
-            min_plant_s: 0.1,
-            max_gap_s: 0.05,
-        };
+        let s = REF_SEGMENTS;
         for foot in 0..2 {
             assert_eq!(raw[foot].len(), t.n_frames());
             // A walk: the limits alone plant and lift each foot.
