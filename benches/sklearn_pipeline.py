@@ -1005,13 +1005,30 @@ def plane_axes(u):
     return e1, np.cross(u, e1)
 
 
+def context_openers(e, times, alone_s):
+    """src/detect/support.rs `context_openers`: evidence 0.5 or more, with another such sample within
+    `alone_s` seconds (0: every such sample)."""
+    strong = e >= 0.5
+    if alone_s <= 0.0:
+        return strong
+    idx = np.flatnonzero(strong)
+    t = times[idx]
+    gap = np.diff(t) <= alone_s
+    keep = np.zeros(len(idx), dtype=bool)
+    keep[1:] |= gap
+    keep[:-1] |= gap
+    out = np.zeros(len(e), dtype=bool)
+    out[idx[keep]] = True
+    return out
+
+
 def unsupported_costs(ev, times, st):
     """src/detect/support.rs `unsupported_costs`: the cost of "neither foot planted" per sample; small within
     `context_s` of flight evidence, `unsupported_cost` elsewhere."""
     e = np.clip(ev, 0.0, 1.0)
     if st["context_s"] <= 0.0:
         return max(st["unsupported_cost"], 0.0) * (1.0 - e)
-    strong = e >= 0.5
+    strong = context_openers(e, times, st.get("context_alone_s", 1.0))
     idx = np.arange(len(e))
     last_i = np.maximum.accumulate(np.where(strong, idx, -1))
     next_i = np.minimum.accumulate(np.where(strong, idx, len(e))[::-1])[::-1]
@@ -1080,13 +1097,26 @@ def decode_pair(p, times, none_cost, planted_cost, switch_time_s, threshold):
     return out
 
 
-def support_decide(p, times, ends, toe, ankle, pelvis, smoothing, along=None, leg=None):
+def clear_where_unseen(ev, seen, times, h):
+    """src/detect/support.rs `clear_where_unseen`: no evidence where the +-h difference reaches a sample
+    without the pelvis (the gap filling's kink, not a fall)."""
+    if seen.all():
+        return ev
+    unseen = np.concatenate([[0], np.cumsum(~seen)])
+    lo = np.searchsorted(times, times - h - 1e-9, side="left")
+    hi = np.searchsorted(times, times + h + 1e-9, side="right")
+    return np.where(unseen[hi] > unseen[lo], 0.0, ev)
+
+
+def support_decide(p, times, ends, toe, ankle, pelvis, smoothing, along=None, leg=None, seen=None):
     """src/pipeline.rs `support_decisions`: the pair decoder, the per-foot clean-up, then the decoder's
     support put back where the clean-up left both feet up without evidence of flight (`keep_support`).
     `along`: the pelvis's two coordinates along the floor, `leg` the features' leg length (seated
-    evidence)."""
+    evidence); `seen`: whether the pelvis was seen on each sample (before the gap filling)."""
     st = smoothing["support"]
     ev = flight_evidence(toe, ankle, pelvis, times, st)
+    if seen is not None:
+        ev = clear_where_unseen(ev, seen, times, st["ballistic_h_s"])
     if along is not None and leg is not None and st.get("seated_lift_m", 0.05) > 0.0:
         low = [np.minimum(toe[f], ankle[f]) for f in range(2)]
         ev = np.maximum(ev, seated_evidence(low, pelvis, along, leg, times, st))
@@ -1481,7 +1511,16 @@ def detect_stretch(take, model, plane, stages, pooled=None, prepared=None):
         along = np.stack([pp @ e1, pp @ e2], axis=1)
         leg_used = leg if leg is not None else leg_length(filt, take.roles)
         decided = support_decide(
-            pfs, s.times, s.ends, toe, ankle, pelvis, model.smoothing, along=along, leg=leg_used
+            pfs,
+            s.times,
+            s.ends,
+            toe,
+            ankle,
+            pelvis,
+            model.smoothing,
+            along=along,
+            leg=leg_used,
+            seen=~np.isnan(s.positions[:, take.roles["pelvis"]]).any(axis=1),
         )
     else:
         decided = [clean_spans(decide(pf, s.times, model.smoothing), s.times, s.ends) for pf in pfs]

@@ -15,10 +15,10 @@
 //!   rise needed, the decoder before it), `@CLH@FLLO@FLHI` the clear-lift ramp's top and the lifted-foot
 //!   ramp (unset: the shipped 0.15, 0.08-0.11 m), `@SL@SS@SV@SR` the seated evidence (both feet's median lower
 //!   joint over SL metres within +-SS s, the pelvis moving under SV m/s and under SR leg lengths over the lower
-//!   foot; unset: the shipped values, SL 0 off). Unset fields take the build's shipped values, so a row
-//!   measured before 4e4e897 (lifted-foot ramp 5-10 cm) is reproduced with `@0.15@0.05@0.10` added. Default:
-//!   the shipped HMM,
-//!   the pair decoder without flight evidence and with the default evidence.
+//!   foot; unset: the shipped values, SL 0 off), `@CA` the time within which a sample of evidence needs
+//!   another to open a flight context (unset: the shipped 1 s; `@0` is the decoder before it). Unset fields
+//!   take the build's shipped values, so a row measured before 4e4e897 (lifted-foot ramp 5-10 cm) is
+//!   reproduced with `@0.15@0.05@0.10` added. Default: the shipped HMM, the pair decoder without flight evidence and with the default evidence.
 //! * `FP_TAG`: the cache tag (change it with the training recipe).
 //! * `FP_LABELS=contact`: train on contact labels (reference rule plus the support rule on takes without
 //!   flight; `train::contact_labels`).
@@ -90,6 +90,7 @@ fn decoders() -> Vec<(String, Row)> {
                         seated_span_s: opt(19, shipped.seated_span_s),
                         seated_still_mps: opt(20, shipped.seated_still_mps),
                         seated_reach_legs: opt(21, shipped.seated_reach_legs),
+                        context_alone_s: opt(22, shipped.context_alone_s),
                         ..Default::default()
                     }),
                 ),

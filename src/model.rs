@@ -266,6 +266,7 @@ impl Model {
             && ok(sp.ballistic_rise_mps)
             && ok(sp.context_s)
             && ok(sp.flight_context_cost)
+            && ok(sp.context_alone_s)
             && ok(sp.foot_lift_cost)
             && ok(sp.foot_lift_lo_m)
             && ok(sp.foot_lift_hi_m)

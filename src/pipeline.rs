@@ -287,6 +287,19 @@ pub fn flight_evidence(
         &analysis.samples.times,
         settings,
     );
+    // A fall read where the pelvis was not seen is the gap filling's, not the body's (see
+    // `clear_where_unseen`).
+    if let Some(j) = pelvis_joint {
+        let seen: Vec<bool> = (0..f.n.min(analysis.samples.times.len()))
+            .map(|i| crate::geom::is_present(analysis.samples.positions[i * nj + j]))
+            .collect();
+        crate::detect::support::clear_where_unseen(
+            &mut ev,
+            &seen,
+            &analysis.samples.times,
+            settings.ballistic_h_s,
+        );
+    }
     if settings.seated_lift_m > 0.0 {
         if let Some(j) = pelvis_joint {
             let plane = &analysis.ground.plane;

@@ -85,6 +85,13 @@ pub struct SupportSettings {
     /// brief flights need no full evidence on every sample.
     pub context_s: f64,
     pub flight_context_cost: f64,
+    /// A sample of evidence 0.5 or more opens a flight context only if another one lies within
+    /// `context_alone_s` of it. A flight shows on two samples or more (ballistic evidence is a central
+    /// difference over +-`ballistic_h_s`), or recurs with each stride of a run or each hop; one sample alone,
+    /// with none for a second either side, is the pelvis jolting in a kick or in Kinect's tracking, and the
+    /// context it opened let a kicker's or a walker's standing foot go unplanted for a second
+    /// (docs/evaluation.md, "A lone sample of evidence"). 0 lets every such sample open a context.
+    pub context_alone_s: f64,
     /// A foot whose lower joint (toe or ankle) is `foot_lift_hi_m` over its floor level costs
     /// `foot_lift_cost` more as planted (ramping from `foot_lift_lo_m`): where one foot must carry the body,
     /// the lower one does, even when the sensor reads it faster than the lifted one (the classifier's
@@ -145,6 +152,7 @@ impl Default for SupportSettings {
             ballistic_rise_mps: 0.3,
             context_s: 0.5,
             flight_context_cost: 0.5,
+            context_alone_s: 1.0,
             foot_lift_cost: 14.0,
             foot_lift_lo_m: 0.08,
             foot_lift_hi_m: 0.11,
@@ -172,6 +180,7 @@ pub const NO_FLIGHT_EVIDENCE: SupportSettings = SupportSettings {
     ballistic_rise_mps: 0.0,
     context_s: 0.0,
     flight_context_cost: 12.0,
+    context_alone_s: 0.0,
     foot_lift_cost: 8.0,
     foot_lift_lo_m: 0.05,
     foot_lift_hi_m: 0.10,

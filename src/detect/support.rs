@@ -30,6 +30,36 @@ fn ramp(x: f64, lo: f64, hi: f64) -> f64 {
     ((x - lo) / (hi - lo)).clamp(0.0, 1.0)
 }
 
+/// No evidence on a sample whose central difference (+-`h_s`, [`SupportSettings::ballistic_h_s`]) reaches a
+/// sample where the pelvis was not seen (`seen` false). A frame without a body, or masked as implausible, is
+/// held or interpolated over, and the kink where the filled values meet the seen ones reads as a ballistic
+/// fall: on UCalgary sub5 Run6, three masked frames before a track break gave a walker's standing foot a
+/// flight context (docs/evaluation.md, "A lone sample of evidence").
+pub fn clear_where_unseen(evidence: &mut [f64], seen: &[bool], times: &[f64], h_s: f64) {
+    let n = evidence.len().min(seen.len()).min(times.len());
+    if seen[..n].iter().all(|s| *s) {
+        return;
+    }
+    // unseen_before[k]: unseen samples among the first k; the window of sample i is [lo, hi).
+    let mut unseen_before = Vec::with_capacity(n + 1);
+    unseen_before.push(0usize);
+    for s in &seen[..n] {
+        unseen_before.push(unseen_before[unseen_before.len() - 1] + usize::from(!*s));
+    }
+    let (mut lo, mut hi) = (0, 0);
+    for i in 0..n {
+        while times[lo] < times[i] - h_s - 1e-9 {
+            lo += 1;
+        }
+        while hi < n && times[hi] <= times[i] + h_s + 1e-9 {
+            hi += 1;
+        }
+        if unseen_before[hi] > unseen_before[lo] {
+            evidence[i] = 0.0;
+        }
+    }
+}
+
 /// Per-sample evidence of flight in [0, 1] from the feet's heights over their floor levels (`toe[foot]`,
 /// `ankle[foot]`, metres) and the pelvis height over the floor (`pelvis`, metres; empty: no ballistic
 /// evidence), at sample `times` (seconds). Non-finite heights give no evidence.
@@ -195,6 +225,25 @@ fn around(y: &[f64], times: &[f64], h: f64) -> Vec<Option<(f64, f64)>> {
         .collect()
 }
 
+/// The samples that open a flight context ([`SupportSettings::context_alone_s`]): evidence 0.5 or more, and,
+/// with `alone_s` over 0, another such sample within `alone_s` seconds before or after.
+fn context_openers(evidence: &[f64], times: &[f64], alone_s: f64) -> Vec<bool> {
+    let n = evidence.len().min(times.len());
+    let strong: Vec<bool> = (0..n).map(|i| evidence[i].clamp(0.0, 1.0) >= 0.5).collect();
+    if alone_s <= 0.0 {
+        return strong;
+    }
+    // The previous and the next strong sample of each strong one, in one sweep over the strong indices.
+    let idx: Vec<usize> = (0..n).filter(|&i| strong[i]).collect();
+    let mut out = vec![false; n];
+    for (k, &i) in idx.iter().enumerate() {
+        let before = k > 0 && times[i] - times[idx[k - 1]] <= alone_s;
+        let after = k + 1 < idx.len() && times[idx[k + 1]] - times[i] <= alone_s;
+        out[i] = before || after;
+    }
+    out
+}
+
 /// Per-sample cost of "neither foot planted" (see [`SupportSettings::context_s`]): in a flight context
 /// `flight_context_cost * (1 - evidence)`, elsewhere `unsupported_cost`; with `context_s` 0,
 /// `unsupported_cost * (1 - evidence)` everywhere.
@@ -206,11 +255,12 @@ pub fn unsupported_costs(evidence: &[f64], times: &[f64], s: &SupportSettings) -
             .map(|i| s.unsupported_cost.max(0.0) * (1.0 - e(i)))
             .collect();
     }
-    // Nearest sample with evidence >= 0.5 before and after each sample (two sweeps).
+    let strong = context_openers(evidence, times, s.context_alone_s);
+    // Nearest opening sample before and after each sample (two sweeps).
     let mut last = vec![f64::NEG_INFINITY; n];
     let mut t = f64::NEG_INFINITY;
     for i in 0..n {
-        if e(i) >= 0.5 {
+        if strong[i] {
             t = times[i];
         }
         last[i] = t;
@@ -218,7 +268,7 @@ pub fn unsupported_costs(evidence: &[f64], times: &[f64], s: &SupportSettings) -
     let mut next = f64::INFINITY;
     let mut out = vec![0.0; n];
     for i in (0..n).rev() {
-        if e(i) >= 0.5 {
+        if strong[i] {
             next = times[i];
         }
         let near = times[i] - last[i] <= s.context_s || next - times[i] <= s.context_s;
@@ -552,6 +602,7 @@ mod tests {
         let t = times(n);
         let mut ev = vec![0.0; n];
         ev[45] = 1.0;
+        ev[46] = 1.0;
         let s = SupportSettings::default();
         let c = unsupported_costs(&ev, &t, &s);
         assert_eq!(c[0], s.unsupported_cost);
@@ -573,6 +624,68 @@ mod tests {
             0.45,
         );
         assert!(d[1].iter().all(|b| *b) && d[0].iter().all(|b| !*b));
+    }
+
+    #[test]
+    fn a_lone_sample_of_evidence_opens_no_flight_context() {
+        let n = 150;
+        let t = times(n);
+        let s = SupportSettings::default();
+        // One sample alone: no context, "neither" costs what it costs anywhere, the sample itself included.
+        let mut lone = vec![0.0; n];
+        lone[75] = 1.0;
+        let c = unsupported_costs(&lone, &t, &s);
+        assert!(c.iter().all(|v| *v == s.unsupported_cost), "{c:?}");
+        // Switched off, the sample opens its +-context_s as before.
+        let off = SupportSettings {
+            context_alone_s: 0.0,
+            ..s
+        };
+        let c = unsupported_costs(&lone, &t, &off);
+        assert_eq!(c[75], 0.0);
+        assert_eq!(c[70], s.flight_context_cost);
+        assert_eq!(c[50], s.unsupported_cost);
+        // Two samples in a row (a flight over two samples), or two single samples 0.9 s apart (a hop and
+        // the next): each opens its context.
+        for other in [76, 102] {
+            let mut ev = lone.clone();
+            ev[other] = 0.6;
+            let c = unsupported_costs(&ev, &t, &s);
+            assert_eq!(c[75], 0.0);
+            assert_eq!(c[70], s.flight_context_cost);
+            assert!((c[other] - s.flight_context_cost * 0.4).abs() < 1e-12);
+        }
+        // 1.1 s apart, each is alone again; evidence under one half never opens a context.
+        let mut ev = lone.clone();
+        ev[108] = 1.0;
+        ev[90] = 0.49;
+        let c = unsupported_costs(&ev, &t, &s);
+        assert!(c.iter().all(|v| *v == s.unsupported_cost), "{c:?}");
+    }
+
+    #[test]
+    fn evidence_next_to_an_unseen_pelvis_is_cleared() {
+        let n = 40;
+        let t = times(n);
+        let h = 0.1; // three 30 Hz samples either side
+        let mut seen = vec![true; n];
+        seen[20] = false;
+        seen[21] = false;
+        let mut ev = vec![1.0; n];
+        clear_where_unseen(&mut ev, &seen, &t, h);
+        let cleared: Vec<usize> = (0..n).filter(|&i| ev[i] == 0.0).collect();
+        assert_eq!(cleared, (17..=24).collect::<Vec<_>>());
+        assert!(ev.iter().all(|v| *v == 0.0 || *v == 1.0));
+        // Everything seen, or windows of zero width: only the unseen samples themselves go.
+        let mut all = vec![0.7; n];
+        clear_where_unseen(&mut all, &[true; 40], &t, h);
+        assert!(all.iter().all(|v| *v == 0.7));
+        let mut ev = vec![1.0; n];
+        clear_where_unseen(&mut ev, &seen, &t, 0.0);
+        assert_eq!(
+            (0..n).filter(|&i| ev[i] == 0.0).collect::<Vec<_>>(),
+            vec![20, 21]
+        );
     }
 
     #[test]
