@@ -762,6 +762,64 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   of view), sub6 Run2 (3, 0.89 m), sub7 Run1 (3, 4.46 m), and UTKinect s02_e01 (2, frame ids 1290-1296 of its
   "pickUp", a Kinect v1 skeleton bent over). None of these frames is in a scored track: the walking track keeps
   1.5-4 m, and no truth labels them.
+* **A lone sample of evidence** (2026-12-25, 41c3a26; `SupportSettings::context_alone_s`,
+  `support::clear_where_unseen`). A sample with flight evidence of 0.5 or more opened a flight context
+  (+-0.5 s where "neither foot planted" costs 0.5 instead of 12), and one such sample was enough. On real Kinect
+  takes without flight, several of the real unambiguous errors left (63 of 8,100 frame-feet) sat next to lone
+  samples: the pelvis jolting through a kick or through Kinect's tracking read as a ballistic fall on one sample, with no other
+  evidence for a second either side, and the context it opened let the standing foot go unplanted for up to a
+  second (Kinder-Gator p106_18 frame 44, p723_35 72-75, UTKinect s01_e01 233, s01_e02 251, s03_e01 242; a scratch
+  survey of evidence runs, not kept). On the flight takes evidence comes in runs of samples (ballistic evidence
+  is a central difference over +-0.15 s) or recurs with each stride or hop. Now a sample opens a context only if
+  another one of 0.5 or more lies within `context_alone_s` (1 s, the context's full width; a run's strides and a
+  hopper's hops recur well within it); a lone sample then costs "neither" what any sample outside a context
+  does (`unsupported_cost`, 12).
+  Harness, cached models (`FP_TAG=seen1`, the command of "The floor where the feet were seen" with the seated
+  fields `@0.05@0.5@0.15@0.8` and `@CA` appended to the shipped decoder's; final code, the rule below included):
+
+  | `context_alone_s` | walking | real unambiguous | CMU unambiguous | Bandai unambiguous | flights kept CMU / Bandai / real | CMU dance | all frames CMU |
+  |---|---|---|---|---|---|---|---|
+  | 0 (every sample opens a context: the decoder before) | 98.67 | 99.21 | 98.10 | 99.07 | 96.38 / 97.97 / 100 | 97.23 | 92.58 |
+  | 0.5 s | 98.72 | 99.32 | 98.00 | 99.05 | 95.77 / 97.97 / 100 | 96.82 | 92.48 |
+  | **shipped: 1 s** | 98.67 | **99.32** | 98.10 | 99.05 | 96.38 / 97.97 / 100 | 97.14 | 92.57 |
+  | 1.5 s | 98.67 | 99.31 | 98.10 | 99.05 | 96.38 / 97.97 / 100 | 97.23 | 92.58 |
+
+  Real unambiguous reaches the 99.3 % target (55 errors of 8,100): Kick a ball 98.74 -> 100, UTKinect actions
+  99.06 -> 99.17, Walk in place as fast as you can 98.88 -> 99.16, UCalgary limp 99.41 -> 99.61. It costs two
+  CMU dance frame-feet (05_02 frames 203-204, left: a leap whose flight shows on one sample only) and one Bandai
+  walk-right frame-foot (walk-right_active frame 70, left); every other motion keeps its figure. 1.5 s keeps the
+  dance's two and loses Walk in place as fast as you can's one; 0.5 s lets runs lose flights (CMU run with turn
+  100 -> 96.91, boxing 99.52 -> 99.36). Measured and not kept (a scratch variant, not in the code): evidence counted
+  only in runs of two samples or more, with no time window: real 99.32 but CMU flights kept 95.17 %, run with
+  turn 93.83 %, the single-sample flights of a jog lost.
+
+  The same commit gives no ballistic evidence on a sample whose central difference reaches a sample where the
+  pelvis was not seen (`support::clear_where_unseen`): such frames are held or interpolated over, and the kink
+  where the filled values meet the seen ones read as a fall. Issue 18's glitch test found it: with the first
+  rule alone, the jump copy of UCalgary sub5 Run6 fell under 95 % (187 of 198 frame-feet; the clean copy plants
+  the left foot on frames 40-51, the jump copy, whose frames 49-51 are masked before its break, read evidence on
+  the filled samples and left neither foot there). With both: `cargo test --release --test glitches --
+  --nocapture` gives 43,467 / 43,313 / 39,120 frame-feet of 43,500 / 43,500 / 39,300 (scrambled, jump, zeros;
+  before 43,470 / 43,323 / 39,124) and 0 / 0 / 2 takes under 95 % (the same two zeros as before, UCalgary sub5
+  Run1 and sub9 Run1). It costs one real unambiguous frame-foot (UCalgary walk 97.65 -> 97.54 %; the harness's
+  `@0` row, 99.22 -> 99.21 %, is the decoder before with this rule) and nothing else in the harness.
+
+  `footplant eval --protocol` rerun on 41c3a26 ("Issue 17 tracks: contact" above) gives the harness's figures:
+  real unambiguous 99.22 -> 99.32 %, Bandai 99.07 -> 99.05 %, walking, CMU and flights kept unchanged; all frames
+  CMU 92.58 -> 92.57, Bandai 94.87 -> 94.86; Bandai all-frames kick 97.06 -> 97.34, walk-back 97.02 -> 96.91,
+  walk-right 94.66 -> 94.58; the shipped row now leads "svm + pair decoder, no flight evidence" on real
+  unambiguous frames too (99.32 against 99.27). The physical track (`footplant eval --physical ../shared/data`)
+  is unchanged to the last digit (96.77 %). What it changes on real files (`detect` with the builds of 392539a
+  and 41c3a26 on every file under `../shared/data`, outputs compared): 12 of 224, every change from neither
+  foot planted to one. Ten Kinect takes without flight: Kinder-Gator p604_36 (3 frames), p604_37 (6), p106_18
+  (11), p723_35 (4); UTKinect s01_e01 (6), s01_e02 (3), s02_e01 (2), s03_e01 (9); UCalgary sub11 Run1 (7,
+  next to its 26 masked frames), sub5 Run3 (7, next to its masked frames and break), sub5 Run6 (12, frames
+  40-51, the glitch test's take). One costs: Bandai's clean dataset-1_run_old_001.bvh, a jog whose brief
+  flights (frames 25-26, 35-37, 45-47) had been kept by lone samples of evidence, now has one foot planted on 8
+  of those frames. The Python peer (`benches/sklearn_pipeline.py`, `context_openers`, `clear_where_unseen`)
+  decides as the engine does: `check-shipped` agrees on every label of p106_18, p604_36, p604_37 and p723_35
+  (the build before agrees on 95.5-99.0 %, so the check sees the change), and on copies of p106_18, p565_21,
+  p604_57 and p604_36 with three frames of zeros at 40, 50 and 60 % of the take.
 "#;
 
 fn pct(c: &Counts) -> String {
