@@ -586,10 +586,17 @@ fn a_skeleton_that_snaps_down_as_tracking_starts_leaves_the_walker_supported() {
         }
     }
     // Without the rise gate the same take is left unsupported there: the test measures the gate, not the take.
+    // The snap's fall also shows as a lone sample of evidence (`context_alone_s`), which alone opens no flight
+    // context either, so the gate is measured with that rule off too: each of the two holds the walker.
     let mut old = model.clone();
     old.smoothing.support.ballistic_rise_s = 0.0;
+    old.smoothing.support.context_alone_s = 0.0;
     let det = pipeline::detect(&t, &old, &DetectOptions::default()).unwrap();
     assert!((4..=12).any(|f| !det.labels[0][f] && !det.labels[1][f]));
+    let mut gate_off = model.clone();
+    gate_off.smoothing.support.ballistic_rise_s = 0.0;
+    let det = pipeline::detect(&t, &gate_off, &DetectOptions::default()).unwrap();
+    assert!((4..=12).all(|f| det.labels[0][f] || det.labels[1][f]));
 }
 
 #[test]
