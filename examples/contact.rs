@@ -18,7 +18,8 @@
 //!   foot; unset: the shipped values, SL 0 off), `@CA` the time within which a sample of evidence needs
 //!   another to open a flight context (unset: the shipped 1 s; `@0` is the decoder before it). Unset fields
 //!   take the build's shipped values, so a row measured before 4e4e897 (lifted-foot ramp 5-10 cm) is
-//!   reproduced with `@0.15@0.05@0.10` added. Default: the shipped HMM, the pair decoder without flight evidence and with the default evidence.
+//!   reproduced with `@0.15@0.05@0.10` added. Default: the shipped HMM, the pair decoder without flight
+//!   evidence and with the default evidence.
 //! * `FP_TAG`: the cache tag (change it with the training recipe).
 //! * `FP_LABELS=contact`: train on contact labels (reference rule plus the support rule on takes without
 //!   flight; `train::contact_labels`).

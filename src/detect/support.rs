@@ -40,22 +40,16 @@ pub fn clear_where_unseen(evidence: &mut [f64], seen: &[bool], times: &[f64], h_
     if seen[..n].iter().all(|s| *s) {
         return;
     }
-    // unseen_before[k]: unseen samples among the first k; the window of sample i is [lo, hi).
+    // unseen_before[k]: unseen samples among the first k; sample i's window is lo..hi.
     let mut unseen_before = Vec::with_capacity(n + 1);
     unseen_before.push(0usize);
     for s in &seen[..n] {
         unseen_before.push(unseen_before[unseen_before.len() - 1] + usize::from(!*s));
     }
-    let (mut lo, mut hi) = (0, 0);
-    for i in 0..n {
-        while times[lo] < times[i] - h_s - 1e-9 {
-            lo += 1;
-        }
-        while hi < n && times[hi] <= times[i] + h_s + 1e-9 {
-            hi += 1;
-        }
+    let windows = crate::signal::features::windows(&times[..n], h_s.max(0.0));
+    for (e, (lo, hi)) in evidence[..n].iter_mut().zip(windows) {
         if unseen_before[hi] > unseen_before[lo] {
-            evidence[i] = 0.0;
+            *e = 0.0;
         }
     }
 }

@@ -257,7 +257,7 @@ fn speeds(times: &[f64], p: &[Vec3]) -> Vec<Vec3> {
 /// of slack; at least i's own sample): the same bounds as `partition_point(t < t_i - half - 1e-9)` and
 /// `partition_point(t <= t_i + half + 1e-9).max(lo + 1)` on each sample, found by two pointers since both only
 /// move forward as i does (`times` is non-decreasing).
-fn windows(times: &[f64], half: f64) -> Vec<(usize, usize)> {
+pub fn windows(times: &[f64], half: f64) -> Vec<(usize, usize)> {
     let n = times.len();
     let (mut lo, mut hi) = (0, 0);
     (0..n)
