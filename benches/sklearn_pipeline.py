@@ -1022,20 +1022,42 @@ def context_openers(e, times, alone_s):
     return out
 
 
-def unsupported_costs(ev, times, st):
-    """src/detect/support.rs `unsupported_costs`: the cost of "neither foot planted" per sample; small within
-    `context_s` of flight evidence, `unsupported_cost` elsewhere."""
+def flight_context(ev, times, st):
+    """src/detect/support.rs `flight_context`: within `context_s` of a sample that opens a flight context;
+    with `context_s` 0, wherever there is evidence."""
     e = np.clip(ev, 0.0, 1.0)
     if st["context_s"] <= 0.0:
-        return max(st["unsupported_cost"], 0.0) * (1.0 - e)
+        return ev > 0.0
     strong = context_openers(e, times, st.get("context_alone_s", 1.0))
     idx = np.arange(len(e))
     last_i = np.maximum.accumulate(np.where(strong, idx, -1))
     next_i = np.minimum.accumulate(np.where(strong, idx, len(e))[::-1])[::-1]
     last_t = np.where(last_i >= 0, times[np.maximum(last_i, 0)], -np.inf)
     next_t = np.where(next_i < len(e), times[np.minimum(next_i, len(e) - 1)], np.inf)
-    near = (times - last_t <= st["context_s"]) | (next_t - times <= st["context_s"])
+    return (times - last_t <= st["context_s"]) | (next_t - times <= st["context_s"])
+
+
+def unsupported_costs(ev, times, st):
+    """src/detect/support.rs `unsupported_costs`: the cost of "neither foot planted" per sample; small within
+    `context_s` of flight evidence, `unsupported_cost` elsewhere."""
+    e = np.clip(ev, 0.0, 1.0)
+    if st["context_s"] <= 0.0:
+        return max(st["unsupported_cost"], 0.0) * (1.0 - e)
+    near = flight_context(ev, times, st)
     return np.where(near, max(st["flight_context_cost"], 0.0) * (1.0 - e), max(st["unsupported_cost"], 0.0))
+
+
+def fast_foot_costs(ev, in_context, toe_v, ankle_v, st):
+    """src/detect/support.rs `fast_foot_costs`: in a flight context, a foot whose toe and ankle both move
+    faster than `fast_foot_mps` costs `fast_foot_cost` x evidence more as planted. Model files from before it
+    lack its fields; the engine's serde defaults are these."""
+    c = st.get("fast_foot_cost", 4.0)
+    v = np.minimum(toe_v, ankle_v)
+    with np.errstate(invalid="ignore"):
+        fast = in_context & np.isfinite(v) & (v > st.get("fast_foot_mps", 0.5))
+    if c <= 0.0:
+        return np.zeros(len(ev))
+    return np.where(fast, c * np.clip(ev, 0.0, 1.0), 0.0)
 
 
 def decode_pair(p, times, none_cost, planted_cost, switch_time_s, threshold):
@@ -1108,11 +1130,14 @@ def clear_where_unseen(ev, seen, times, h):
     return np.where(unseen[hi] > unseen[lo], 0.0, ev)
 
 
-def support_decide(p, times, ends, toe, ankle, pelvis, smoothing, along=None, leg=None, seen=None):
+def support_decide(
+    p, times, ends, toe, ankle, pelvis, smoothing, along=None, leg=None, seen=None, toe_v=None, ankle_v=None
+):
     """src/pipeline.rs `support_decisions`: the pair decoder, the per-foot clean-up, then the decoder's
     support put back where the clean-up left both feet up without evidence of flight (`keep_support`).
     `along`: the pelvis's two coordinates along the floor, `leg` the features' leg length (seated
-    evidence); `seen`: whether the pelvis was seen on each sample (before the gap filling)."""
+    evidence); `seen`: whether the pelvis was seen on each sample (before the gap filling); `toe_v`,
+    `ankle_v`: per foot, the toe's and the ankle's speeds (F9, F10; the moving foot's cost in flight)."""
     st = smoothing["support"]
     ev = flight_evidence(toe, ankle, pelvis, times, st)
     if seen is not None:
@@ -1130,6 +1155,9 @@ def support_decide(p, times, ends, toe, ankle, pelvis, smoothing, along=None, le
         + c2 * _ramp(np.minimum(toe[f], ankle[f]), st["foot_lift_hi_m"], hi2)
         for f in range(2)
     ]
+    if toe_v is not None and ankle_v is not None:
+        ctx = flight_context(ev, times, st)
+        lift = [lift[f] + fast_foot_costs(ev, ctx, toe_v[f], ankle_v[f], st) for f in range(2)]
     raw = decode_pair(p, times, costs, lift, smoothing["switch_time_s"], smoothing.get("threshold", 0.5))
     cleaned = [clean_spans(raw[f], times, ends) for f in range(2)]
     gap = ~cleaned[0] & ~cleaned[1] & (ev < 0.5)
@@ -1521,6 +1549,8 @@ def detect_stretch(take, model, plane, stages, pooled=None, prepared=None):
             along=along,
             leg=leg_used,
             seen=~np.isnan(s.positions[:, take.roles["pelvis"]]).any(axis=1),
+            toe_v=[x[:, cols.index("f9_toe_speed")] for x in f],
+            ankle_v=[x[:, cols.index("f10_ankle_speed")] for x in f],
         )
     else:
         decided = [clean_spans(decide(pf, s.times, model.smoothing), s.times, s.ends) for pf in pfs]

@@ -16,7 +16,9 @@
 //!   ramp (unset: the shipped 0.15, 0.08-0.11 m), `@SL@SS@SV@SR` the seated evidence (both feet's median lower
 //!   joint over SL metres within +-SS s, the pelvis moving under SV m/s and under SR leg lengths over the lower
 //!   foot; unset: the shipped values, SL 0 off), `@CA` the time within which a sample of evidence needs
-//!   another to open a flight context (unset: the shipped 1 s; `@0` is the decoder before it). Unset fields
+//!   another to open a flight context (unset: the shipped 1 s; `@0` is the decoder before it), `@FF@FFV` the
+//!   cost of a foot planted in a flight context while it moves faster than FFV m/s (unset: the shipped 4 over
+//!   0.5 m/s; `@0` is the decoder before it). Unset fields
 //!   take the build's shipped values, so a row measured before 4e4e897 (lifted-foot ramp 5-10 cm) is
 //!   reproduced with `@0.15@0.05@0.10` added. Default: the shipped HMM, the pair decoder without flight
 //!   evidence and with the default evidence.
@@ -92,6 +94,8 @@ fn decoders() -> Vec<(String, Row)> {
                         seated_still_mps: opt(20, shipped.seated_still_mps),
                         seated_reach_legs: opt(21, shipped.seated_reach_legs),
                         context_alone_s: opt(22, shipped.context_alone_s),
+                        fast_foot_cost: opt(23, shipped.fast_foot_cost),
+                        fast_foot_mps: opt(24, shipped.fast_foot_mps),
                         ..Default::default()
                     }),
                 ),

@@ -275,7 +275,9 @@ impl Model {
             && ok(sp.seated_lift_m)
             && ok(sp.seated_span_s)
             && ok(sp.seated_still_mps)
-            && ok(sp.seated_reach_legs))
+            && ok(sp.seated_reach_legs)
+            && ok(sp.fast_foot_cost)
+            && ok(sp.fast_foot_mps))
         {
             return Err(bad(
                 "smoothing.support (finite, 0 or more)",

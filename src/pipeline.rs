@@ -347,12 +347,24 @@ fn support_decisions(
     let costs = crate::detect::support::unsupported_costs(&evidence, times, &smoothing.support);
     let f = &analysis.features;
     let col = |foot: usize, n: &str| f.column(foot, n).unwrap_or_else(|| vec![f64::NAN; f.n]);
+    let in_context = crate::detect::support::flight_context(&evidence, times, &smoothing.support);
     let lift = [0, 1].map(|foot| {
-        crate::detect::support::foot_lift_costs(
+        let mut c = crate::detect::support::foot_lift_costs(
             &col(foot, "toe_height_rel"),
             &col(foot, "ankle_height_rel"),
             &smoothing.support,
-        )
+        );
+        let fast = crate::detect::support::fast_foot_costs(
+            &evidence,
+            &in_context,
+            &col(foot, "f9_toe_speed"),
+            &col(foot, "f10_ankle_speed"),
+            &smoothing.support,
+        );
+        for (c, f) in c.iter_mut().zip(fast) {
+            *c += f;
+        }
+        c
     });
     let raw = crate::detect::support::decode_pair(
         [&scores[0], &scores[1]],

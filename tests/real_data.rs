@@ -646,3 +646,64 @@ fn a_sitter_on_a_high_stool_is_held_by_the_seat_not_by_a_foot() {
     assert!(unplanted(&det) > 0.88, "{}", unplanted(&det));
     assert!(unplanted(&det_off) + 0.01 < unplanted(&det));
 }
+
+#[test]
+fn a_hoppers_moving_foot_is_not_held_planted_through_the_hop() {
+    let Some(root) = data_dir() else { return };
+    let hop = root.join("mocap/cmu/49_02.bvh");
+    let kick = root.join(
+        "kinect_v1/kinder_gator/Children/POSE-p106_52-Kick-a-ball-as-far-as-you-can-with-the-other-leg-1455361746534.csv",
+    );
+    for p in [&hop, &kick] {
+        if !p.is_file() {
+            eprintln!("skipping: {} not found", p.display());
+            return;
+        }
+    }
+    let model = Model::embedded().unwrap();
+    let mut off = model.clone();
+    off.smoothing.support.fast_foot_cost = 0.0;
+    // CMU 49_02, "hop on one foot + jumps": frames where the reference rule on the clean clip has both feet
+    // lifted (the hops' flights), and of them those detected with neither foot planted.
+    let t = take::read(&hop, &Default::default()).unwrap();
+    let truth = footplant::train::labels::reference_labels(&t).unwrap();
+    let det = pipeline::detect(&t, &model, &DetectOptions::default()).unwrap();
+    let det_off = pipeline::detect(&t, &off, &DetectOptions::default()).unwrap();
+    let n = t.n_frames();
+    let flights: Vec<usize> = (0..n).filter(|&f| !truth[0][f] && !truth[1][f]).collect();
+    let kept = |d: &Detection| {
+        flights
+            .iter()
+            .filter(|&&f| !d.labels[0][f] && !d.labels[1][f])
+            .count()
+    };
+    let changed: Vec<usize> = (0..n)
+        .filter(|&f| (0..2).any(|k| det.labels[k][f] != det_off.labels[k][f]))
+        .collect();
+    eprintln!(
+        "{} flight frames, kept {} (without the moving foot's cost {}); {} frames change",
+        flights.len(),
+        kept(&det),
+        kept(&det_off),
+        changed.len()
+    );
+    assert!(kept(&det) > kept(&det_off));
+    // The cost only ever takes a plant away.
+    for &f in &changed {
+        for k in 0..2 {
+            assert!(!det.labels[k][f] || det_off.labels[k][f], "frame {f}");
+        }
+    }
+    // A kicker's standing foot under a pelvis that jolts (Kinder-Gator p106_52, frames 62-63: the standing
+    // foot at 0.26-0.35 m/s inside a flight context) is slower than the gate, and keeps its plant.
+    let t = take::read(&kick, &Default::default()).unwrap();
+    let det = pipeline::detect(&t, &model, &DetectOptions::default()).unwrap();
+    let det_off = pipeline::detect(&t, &off, &DetectOptions::default()).unwrap();
+    assert_eq!(det.labels, det_off.labels);
+    assert!((62..=63).all(|f| det.labels[0][f] || det.labels[1][f]));
+    // Without the speed gate (every foot charged inside the context) it loses it.
+    let mut ungated = model.clone();
+    ungated.smoothing.support.fast_foot_mps = 0.0;
+    let det = pipeline::detect(&t, &ungated, &DetectOptions::default()).unwrap();
+    assert!((62..=63).any(|f| !det.labels[0][f] && !det.labels[1][f]));
+}

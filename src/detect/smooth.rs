@@ -122,6 +122,16 @@ pub struct SupportSettings {
     pub seated_span_s: f64,
     pub seated_still_mps: f64,
     pub seated_reach_legs: f64,
+    /// A foot that moves while the body is in flight carries no weight: inside a flight context
+    /// (`context_s`), a foot whose toe and ankle both move faster than `fast_foot_mps` costs
+    /// `fast_foot_cost` times the sample's evidence more as planted (`super::support::fast_foot_costs`). The
+    /// speed is the reference rule's own limit for a planted foot (0.5 m/s, `crate::train::labels`). Without
+    /// it, a hopper's foot the classifier read as planted (p up to 0.97 on CMU 49_02's Kinect-like copies,
+    /// 2-6 cm up at 0.7-1.6 m/s) kept its plant through a hop whose evidence was full; a kicker's standing
+    /// foot under a pelvis that jolts reads 0.26-0.35 m/s and is left alone (docs/evaluation.md, "A moving
+    /// foot in flight"). 0 switches it off.
+    pub fast_foot_cost: f64,
+    pub fast_foot_mps: f64,
 }
 
 impl Default for SupportSettings {
@@ -139,7 +149,10 @@ impl Default for SupportSettings {
         // 0.58-0.99, median 0.68, on CMU 14_27 and a stander's or walker's 1.0-1.1; pelvis under 0.15 m/s along
         // the floor) was set from those distributions before it was scored; 0.3 m/s let a Kinect v2 walker who
         // starts slowly 4.5 m from the sensor, where it reads the skeleton compressed, count as seated
-        // (docs/evaluation.md, "A seated body").
+        // (docs/evaluation.md, "A seated body"). The moving foot's cost in flight (4 over 0.5 m/s) is the
+        // smallest of a plateau: 4, 6, 8 and 12 give the same flights kept, 2 and 3 fewer; its speed is the
+        // reference rule's, and a ramp over the strict and loose limits (0.25-0.8 m/s) keeps fewer flights
+        // (docs/evaluation.md, "A moving foot in flight").
         SupportSettings {
             unsupported_cost: 12.0,
             lift_lo_m: 0.0,
@@ -162,6 +175,8 @@ impl Default for SupportSettings {
             seated_span_s: 0.5,
             seated_still_mps: 0.15,
             seated_reach_legs: 0.8,
+            fast_foot_cost: 4.0,
+            fast_foot_mps: 0.5,
         }
     }
 }
@@ -190,6 +205,8 @@ pub const NO_FLIGHT_EVIDENCE: SupportSettings = SupportSettings {
     seated_span_s: 0.5,
     seated_still_mps: 0.15,
     seated_reach_legs: 0.8,
+    fast_foot_cost: 0.0,
+    fast_foot_mps: 0.5,
 };
 
 /// Decide planted / not per sample.

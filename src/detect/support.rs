@@ -238,16 +238,12 @@ fn context_openers(evidence: &[f64], times: &[f64], alone_s: f64) -> Vec<bool> {
     out
 }
 
-/// Per-sample cost of "neither foot planted" (see [`SupportSettings::context_s`]): in a flight context
-/// `flight_context_cost * (1 - evidence)`, elsewhere `unsupported_cost`; with `context_s` 0,
-/// `unsupported_cost * (1 - evidence)` everywhere.
-pub fn unsupported_costs(evidence: &[f64], times: &[f64], s: &SupportSettings) -> Vec<f64> {
+/// Per sample, whether it lies in a flight context: within `context_s` of a sample that opens one
+/// ([`context_openers`]); with `context_s` 0, wherever there is evidence.
+pub fn flight_context(evidence: &[f64], times: &[f64], s: &SupportSettings) -> Vec<bool> {
     let n = evidence.len().min(times.len());
-    let e = |i: usize| evidence[i].clamp(0.0, 1.0);
     if s.context_s <= 0.0 {
-        return (0..n)
-            .map(|i| s.unsupported_cost.max(0.0) * (1.0 - e(i)))
-            .collect();
+        return evidence[..n].iter().map(|e| *e > 0.0).collect();
     }
     let strong = context_openers(evidence, times, s.context_alone_s);
     // Nearest opening sample before and after each sample (two sweeps).
@@ -260,19 +256,65 @@ pub fn unsupported_costs(evidence: &[f64], times: &[f64], s: &SupportSettings) -
         last[i] = t;
     }
     let mut next = f64::INFINITY;
-    let mut out = vec![0.0; n];
+    let mut out = vec![false; n];
     for i in (0..n).rev() {
         if strong[i] {
             next = times[i];
         }
-        let near = times[i] - last[i] <= s.context_s || next - times[i] <= s.context_s;
-        out[i] = if near {
-            s.flight_context_cost.max(0.0) * (1.0 - e(i))
-        } else {
-            s.unsupported_cost.max(0.0)
-        };
+        out[i] = times[i] - last[i] <= s.context_s || next - times[i] <= s.context_s;
     }
     out
+}
+
+/// Per-sample cost of "neither foot planted" (see [`SupportSettings::context_s`]): in a flight context
+/// ([`flight_context`]) `flight_context_cost * (1 - evidence)`, elsewhere `unsupported_cost`; with
+/// `context_s` 0, `unsupported_cost * (1 - evidence)` everywhere.
+pub fn unsupported_costs(evidence: &[f64], times: &[f64], s: &SupportSettings) -> Vec<f64> {
+    let n = evidence.len().min(times.len());
+    let e = |i: usize| evidence[i].clamp(0.0, 1.0);
+    if s.context_s <= 0.0 {
+        return (0..n)
+            .map(|i| s.unsupported_cost.max(0.0) * (1.0 - e(i)))
+            .collect();
+    }
+    let in_context = flight_context(evidence, times, s);
+    (0..n)
+        .map(|i| {
+            if in_context[i] {
+                s.flight_context_cost.max(0.0) * (1.0 - e(i))
+            } else {
+                s.unsupported_cost.max(0.0)
+            }
+        })
+        .collect()
+}
+
+/// Per-sample extra cost of one foot planted while the body is in flight
+/// ([`SupportSettings::fast_foot_cost`]): in a flight context (`in_context`), `fast_foot_cost` times the
+/// sample's evidence where the foot's toe and ankle (`toe_speed`, `ankle_speed`, m/s) both move faster than
+/// `fast_foot_mps`; 0 elsewhere, and where a speed is not finite.
+pub fn fast_foot_costs(
+    evidence: &[f64],
+    in_context: &[bool],
+    toe_speed: &[f64],
+    ankle_speed: &[f64],
+    s: &SupportSettings,
+) -> Vec<f64> {
+    let n = evidence
+        .len()
+        .min(in_context.len())
+        .min(toe_speed.len())
+        .min(ankle_speed.len());
+    (0..n)
+        .map(|i| {
+            let v = toe_speed[i].min(ankle_speed[i]);
+            if s.fast_foot_cost > 0.0 && in_context[i] && v.is_finite() && v > s.fast_foot_mps {
+                s.fast_foot_cost * evidence[i].clamp(0.0, 1.0)
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// Per-sample extra cost of one foot planted: `foot_lift_cost` times the ramp of its lower joint's height
@@ -683,9 +725,65 @@ mod tests {
     }
 
     #[test]
+    fn a_foot_that_moves_in_flight_is_not_held_planted() {
+        let n = 90;
+        let t = times(n);
+        let s = SupportSettings::default();
+        // A hop: evidence of flight on samples 40-46 (a context from 25 to 61); the hopping foot, which the
+        // classifier reads planted (0.9), moves at 0.8 m/s on 38-48; the other foot is held up (0.01).
+        let mut ev = vec![0.0; n];
+        for e in &mut ev[40..47] {
+            *e = 1.0;
+        }
+        let ctx = flight_context(&ev, &t, &s);
+        assert!(ctx[25] && ctx[61] && !ctx[24] && !ctx[62]);
+        let mut v = vec![0.1; n];
+        for x in &mut v[38..49] {
+            *x = 0.8;
+        }
+        let fast = fast_foot_costs(&ev, &ctx, &v, &v, &s);
+        assert!(fast[40..47].iter().all(|c| *c == s.fast_foot_cost));
+        assert!(fast[..40].iter().chain(&fast[47..]).all(|c| *c == 0.0));
+        let (hop, held) = (vec![0.9; n], vec![0.01; n]);
+        let none = unsupported_costs(&ev, &t, &s);
+        let zero = vec![0.0; n];
+        let d = decode_pair([&hop, &held], &t, &none, [&fast, &zero], 0.15, 0.45);
+        assert!((40..47).all(|i| !d[0][i] && !d[1][i]), "{:?}", d[0]);
+        assert!(d[0][..35].iter().all(|b| *b) && d[0][52..].iter().all(|b| *b));
+        // Without the cost the classifier's 0.9 keeps the plant through the flight.
+        let d = decode_pair([&hop, &held], &t, &none, [&zero, &zero], 0.15, 0.45);
+        assert!(d[0].iter().all(|b| *b));
+        // A still foot (a kicker's standing foot under a pelvis that jolts), a fast one outside any context,
+        // or only one of its joints fast: no cost.
+        let still = fast_foot_costs(&ev, &ctx, &vec![0.3; n], &vec![0.3; n], &s);
+        assert!(still.iter().all(|c| *c == 0.0));
+        let lone = fast_foot_costs(&ev, &vec![false; n], &v, &v, &s);
+        assert!(lone.iter().all(|c| *c == 0.0));
+        let one = fast_foot_costs(&ev, &ctx, &v, &vec![0.3; n], &s);
+        assert!(one.iter().all(|c| *c == 0.0));
+        let off = SupportSettings {
+            fast_foot_cost: 0.0,
+            ..s
+        };
+        assert!(fast_foot_costs(&ev, &ctx, &v, &v, &off)
+            .iter()
+            .all(|c| *c == 0.0));
+        // Without a context width, the context is wherever there is evidence.
+        let wide = SupportSettings {
+            context_s: 0.0,
+            ..s
+        };
+        let c0 = flight_context(&ev, &t, &wide);
+        assert_eq!(c0, ev.iter().map(|e| *e > 0.0).collect::<Vec<_>>());
+    }
+
+    #[test]
     fn settings_load_from_partial_json() {
         let s: SupportSettings = serde_json::from_str("{\"unsupported_cost\": 3}").unwrap();
         assert_eq!(s.unsupported_cost, 3.0);
         assert_eq!(s.lift_hi_m, SupportSettings::default().lift_hi_m);
+        // Model files from before the moving foot's cost load with the shipped one.
+        assert_eq!(s.fast_foot_cost, 4.0);
+        assert_eq!(s.fast_foot_mps, 0.5);
     }
 }
