@@ -294,7 +294,7 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
 * **Without flight evidence the pair decoder cannot be shipped**: forced support everywhere plants a lifted foot whenever the sensor reads the supporting one faster (the UCalgary walk falls to 71.8 % on its unambiguous frames; the height gate clamps a lifted foot's probability at 0.01, which is above the near-0 probability of a supporting foot the sensor reads at 1-3.5 m/s), and every flight is lost. The lifted-foot cost fixes the first (real 98.90) but not the second (CMU flights 59.8 %).
 * **Lift evidence opens gaps in walkers**: on the real v2 walks all four foot joints (filtered) read more than 5 cm up on 4.7-13.0 % of frames inside the good range (23.6 % below 1 m, 20.1 % at 4-4.5 m, 78.3 % beyond 4.5 m; `FP_DEPTH=1`), so any lift threshold a run's flight reaches also fires there. The ballistic pelvis does not: the shipped decoder takes its evidence from the pelvis alone.
 * **The good range, 1.5-4 m of pelvis depth, from the same measurement**: the share of frames with all four foot joints over 5 cm, impossible for a walker, is 8.6-13.0 % at 1.5-3 m, 4.7-7.5 % at 3-4 m, 20.1-78.3 % beyond 4 m and 12.7-23.6 % below 1.5 m.
-* **Where the targets stand with the shipped decoder** (caveat: every setting of the table was chosen looking at these sets): walking consistency 97.29 % (target 97, met); real unambiguous 98.80 % (target 99.3, not met; the best decoder measured for it, lifted-foot cost 12, reaches 99.17 and drops walking to 96.59); CMU unambiguous 97.47 % and Bandai 96.96 % (target 98, not met); flights kept: Bandai 99.19 %, real 100 %, CMU 95.65 % (target 97, not met on CMU; the per-foot HMM keeps 96.74). All-frames accuracy moves CMU -0.10, Bandai +0.96, real +0.51 against the per-foot HMM.
+* **Where the targets stood with the decoder first shipped** (on the issue-17 branch, 64108a2; today's standing: "Issue 17's targets, where they stand" at the top; caveat: every setting of the table was chosen looking at these sets): walking consistency 97.29 % (target 97, met); real unambiguous 98.80 % (target 99.3, not met; the best decoder measured for it, lifted-foot cost 12, reaches 99.17 and drops walking to 96.59); CMU unambiguous 97.47 % and Bandai 96.96 % (target 98, not met); flights kept: Bandai 99.19 %, real 100 %, CMU 95.65 % (target 97, not met on CMU; the per-foot HMM keeps 96.74). All-frames accuracy moves CMU -0.10, Bandai +0.96, real +0.51 against the per-foot HMM.
 * **By motion** (unambiguous accuracy, per-foot HMM / pair without flight evidence, lifted-foot 8 / shipped): motions below the 95 % target with the shipped decoder are CMU run + sudden stop (94.74 / 83.86 / 92.28), walk on uneven terrain (91.95 / 87.93 / 90.61), stairs (93.25 / 92.50 / 93.66), side steps (96.89 / 82.42 / 93.96), Bandai walk (91.50 / 94.84 / 93.64) and walk-left (93.62 / 96.45 / 94.63). One-leg balance (99.82 -> 100.00), boxing (98.37 -> 98.85), kicks (96.86 -> 99.34), hops and jumps (99.58 -> 99.75), sit/stand (95.48 -> 95.31), dance (99.18 -> 96.91), CMU walk (98.70 -> 97.96); Bandai dash 96.39 -> 97.83, run 97.50 -> 98.23.
 * **Sit/stand's errors: a sitter's raised, still foot** (2026-12-24, on 60f04e7; `B=p@0.15@0.45@12@inf@inf;
   DECODERS="$B@0.5@0.8@0.5@0.5@14@4@0.02@0.5@0.3@0.15@0.08@0.11" FP_TAG=ms2 FP_MOTION=1 FP_ERRORS=all cargo run
@@ -820,6 +820,66 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   decides as the engine does: `check-shipped` agrees on every label of p106_18, p604_36, p604_37 and p723_35
   (the build before agrees on 95.5-99.0 %, so the check sees the change), and on copies of p106_18, p565_21,
   p604_57 and p604_36 with three frames of zeros at 40, 50 and 60 % of the take.
+
+* **A moving foot in flight** (2026-12-25, 93a061d; `SupportSettings::fast_foot_cost`, `support::fast_foot_costs`). In a
+  flight context a foot whose toe and ankle both move faster than 0.5 m/s (the reference rule's own limit for a
+  planted foot) now costs 4 times the sample's flight evidence more as planted. Before, a foot the classifier
+  read as planted kept its plant through a flight whose evidence was full: "neither" cost nothing there, but
+  the foot's own emission (p up to 0.97) still chose the plant. On the CMU copies of 49_02 (hop on one foot +
+  jumps) the hopping foot read 2-6 cm up at 0.7-1.6 m/s while the pelvis fell freely (frames 353, 397-398, 415;
+  `FP_ERRORS=all`). Of the 30 flight pairs the decoder lost on CMU, 18 are the pairs of 16_08 whose plant the
+  truth's clean-up erased ("Where the CMU shortfall lies" above), 7 were 49_02's, 3 the first frame of 16_35
+  and 2 one frame of 02_03 (a foot read 1-2 cm up at 0.15-0.17 m/s). The speed gate is what keeps standing
+  feet: without it (a scratch variant charging every foot in a context, not in the code) real unambiguous fell
+  to 99.30 % (57 errors, under the target) and Bandai to 98.95 %, with a kicker's standing foot under a pelvis
+  that jolts (Kinder-Gator p106_52 frames 62-63, 4 cm up at 0.26-0.35 m/s) and Bandai walkers' standing feet
+  (walk-back_old frames 233-234 and 273-274, walk-back_tired 171-172 and 187-188, at 0.02-0.28 m/s) unplanted.
+  Harness, cached models (`FP_TAG=seen1`, the command of "The floor where the feet were seen" with the seated
+  fields, `@CA` and `@FF@FFV` appended to the shipped decoder's:
+  `B=p@0.15@0.45@12@inf@inf@0.5@0.8@0.5@0.5@14@4@0.02@0.5@0.3@0.15@0.08@0.11@0.05@0.5@0.15@0.8@1;
+  DECODERS="$B@0,$B@2,$B@3,$B@4@0.5,$B@6,$B@12,$B@4@0.4,$B@4@0.25,$B@4@0.8"`):
+
+  | `fast_foot_cost` @ `fast_foot_mps` | walking | real unambiguous | CMU unambiguous | Bandai unambiguous | flights kept CMU / Bandai / real | CMU hop + jumps | CMU boxing | all frames CMU / Bandai |
+  |---|---|---|---|---|---|---|---|---|
+  | 0 (the decoder before) | 98.67 | 99.32 | 98.10 | 99.05 | 96.38 / 97.97 / 100 | 99.50 | 99.52 | 92.57 / 94.86 |
+  | 2 @ 0.5 | 98.67 | 99.32 | 98.13 | 99.05 | 96.86 / 97.97 / 100 | 99.67 | 99.64 | 92.72 / 94.85 |
+  | 3 @ 0.5 | 98.67 | 99.32 | 98.13 | 99.05 | 96.86 / 97.97 / 100 | 99.67 | 99.64 | 92.74 / 94.83 |
+  | **shipped: 4 @ 0.5** | 98.67 | 99.32 | **98.14** | 99.05 | **97.10** / 97.97 / 100 | **99.75** | **99.64** | 92.74 / 94.83 |
+  | 6 @ 0.5 | 98.67 | 99.32 | 98.14 | 99.05 | 97.10 / 97.97 / 100 | 99.75 | 99.64 | 92.74 / 94.83 |
+  | 12 @ 0.5 | 98.67 | 99.32 | 98.15 | 99.05 | 97.10 / 97.97 / 100 | 99.75 | 99.69 | 92.76 / 94.83 |
+  | 4 @ 0.4 | 98.65 | 99.32 | 98.14 | 99.05 | 97.10 / 97.97 / 100 | 99.75 | 99.64 | 92.80 / 94.83 |
+  | 4 @ 0.25 (the strict limit) | 98.65 | 99.30 | 98.15 | 99.05 | 97.10 / 97.97 / 100 | 99.75 | 99.72 | 92.84 / 94.83 |
+  | 4 @ 0.8 (the loose limit) | 98.67 | 99.32 | 98.12 | 99.05 | 96.86 / 97.97 / 100 | 99.67 | 99.59 | 92.61 / 94.86 |
+
+  CMU flights kept reach the 97 % target (804 of 828 pairs; 24 lost, 18 of them 16_08's). The cost is the
+  smallest of the plateau (4 to 12 give the same flights; 2 and 3 keep two pairs fewer), the speed the
+  reference rule's: 0.4 m/s costs two walking frames, 0.25 m/s two real pairs (99.30 %, under the target), 0.8
+  m/s keeps two flight pairs fewer; a scratch ramp from 0.25 to 0.8 m/s (not in the code) kept 96.98 %. Every
+  motion not named in the table, every real take and every Bandai take keeps its figure to the last digit
+  (`FP_MOTION=1`; CMU 49_02 gains 6 pairs and 14_02, boxing, 6 and loses one, `FP_ERRORS=all`). Height +
+  velocity still keeps one CMU flight pair more (97.22 %, at 80.62 % walking consistency); of the 6 pairs the
+  decoder still loses outside 16_08, 3 are 16_35's first frame (its copies start with a frame without a body,
+  as `footplant simulate` of 16_35 with seeds 1-3 shows; the gap filling holds the next pose there, so both
+  feet read still), 2 are 02_03's foot at 1-2 cm and 0.15 m/s, and 1 a landing of
+  49_02.
+
+  `footplant eval --protocol` rerun on it ("Issue 17 tracks: contact" above, 5 min 29 s) gives the harness's
+  figures: CMU unambiguous 98.10 -> 98.14 %, flights kept on CMU 96.38 -> 97.10 % (target 97 %: met), walking,
+  real, Bandai and the other flights unchanged; all frames CMU 92.57 -> 92.74 % (boxing 88.79 -> 89.34, hop +
+  jumps 94.16 -> 94.67), Bandai 94.86 -> 94.83 % (run 91.30 -> 90.96: three frame-feet next to a jog's flights,
+  none of them an unambiguous pair). The physical track (`footplant eval --physical ../shared/data`) is unchanged
+  to the last digit (96.77 %; its walkers open no flight context), and issue 18's glitch test (`cargo test
+  --release --test glitches -- --nocapture`) gives 43,472 / 43,308 / 39,119 frame-feet (before 43,467 / 43,313 /
+  39,120) and the same 0 / 0 / 2 takes under 95 %. What it changes on real files (`detect` with the builds
+  before and after on every file under `../shared/data`, outputs compared): 12 of 224, every change from a foot
+  planted to none, all inside flight contexts. Eight Kinder-Gator takes, 1-10 frames each: p290_56 "Jump" (10),
+  p565_23 and p106_23 "Do two jumping jacks", p106_22 "Jump as high as you can", p595_54 and p723_54 "Run in
+  place", p103_53 and p595_53 "Walk in place as fast as you can" (1-2 frames each, where a child's fast steps
+  in place read as flight; no truth labels those frames, and no frame of the real track's truth changes);
+  Bandai's clean dataset-1_run_tired_001.bvh (1 frame); CMU's clean 05_11 (1), 14_02 (boxing, 48 rows) and
+  49_02 (27 rows). The Python peer (`benches/sklearn_pipeline.py`, `flight_context`, `fast_foot_costs`) decides
+  as the engine does: `check-shipped` agrees on every label of p290_56, p565_23, p595_54 and p103_53 (the build
+  before agrees on 94.2-99.6 %, so the check sees the change).
 "#;
 
 fn pct(c: &Counts) -> String {
