@@ -199,7 +199,7 @@ def main() -> int:
         stack.append(m)
         for t in sorted(edges.get(m, ())):
             if colour.get(t) == 1:
-                cyc = stack[stack.index(t):] + [t]
+                cyc = stack[stack.index(t) :] + [t]
                 bad.append("circle: " + " -> ".join("::".join(x) or "crate" for x in cyc))
             elif t not in colour:
                 visit(t)
