@@ -23,6 +23,7 @@ __all__ = [
     "Take",
     "TakeContentError",
     "TakeFormatError",
+    "contact_labels",
     "denoise",
     "detect",
     "features",
@@ -293,6 +294,7 @@ def detect(
     smoothing: str | None = None,
 ) -> Detection: ...
 def reference_labels(take: Take) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]: ...
+def contact_labels(take: Take) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]: ...
 def read_labels(path: _Path, take: Take) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]: ...
 def train(
     takes: list[Take],
@@ -300,6 +302,7 @@ def train(
     *,
     groups: list[int] | None = None,
     simulate: int = 0,
+    slips: bool = False,
     filter: str | None = None,
     svm: bool = True,
     knn: bool = True,

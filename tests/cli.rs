@@ -1234,6 +1234,68 @@ fn train_max_samples_caps_the_svm_and_refuses_nonsense() {
 }
 
 #[test]
+fn train_for_contact_with_contact_labels_and_stance_slips() {
+    // --slips adds slips to the simulator's copies: without --simulate it is refused, and nothing is written.
+    let (_d, out, _a, model, o) = train_on_two_walks(&["--slips"]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    assert!(stderr(&o).contains("--simulate"), "{}", stderr(&o));
+    assert!(files_in(&out).is_empty(), "no model written");
+    let (_d, _out, _a, model2, o) = train_on_two_walks(&[
+        "--labels",
+        "contact",
+        "--simulate",
+        "2",
+        "--slips",
+        "--no-svm",
+    ]);
+    assert_ok(&o, "train --labels contact --simulate 2 --slips");
+    let m = read_model(&model2);
+    let how = m["provenance"]["how_measured"].as_str().unwrap();
+    assert!(how.contains("contact labels"), "{how}");
+    let data = m["provenance"]["data"].as_array().unwrap();
+    assert!(
+        data.iter()
+            .any(|d| d.as_str().unwrap().contains("stance slips")),
+        "{data:?}"
+    );
+    assert!(!model.exists());
+}
+
+#[test]
+fn contact_labels_plant_the_feet_the_reference_rule_leaves_sliding() {
+    // CMU 16_08 (run, sudden stop): the support rule plants a foot within 5 cm of its floor level while the
+    // other is clearly up, whatever its speed; the reference rule leaves such a foot lifted where it moves
+    // faster than 0.5 m/s. On this clip the contact labels plant 5 points more of the samples.
+    let Some(root) = data_dir() else { return };
+    let p = root.join("mocap/cmu/16_08.bvh");
+    if !p.is_file() {
+        eprintln!("skipping: {} not found", p.display());
+        return;
+    }
+    let (_d, out) = workdir();
+    let share = |labels: &[&str]| -> f64 {
+        let model = out.join("m.json");
+        let mut args = vec![
+            OsStr::new("train"),
+            p.as_os_str(),
+            OsStr::new("--no-svm"),
+            OsStr::new("-q"),
+            OsStr::new("-o"),
+            model.as_os_str(),
+        ];
+        args.extend(labels.iter().map(OsStr::new));
+        let o = run(args);
+        assert_ok(&o, "train");
+        read_model(&model)["provenance"]["metrics"]["train_planted_share"]
+            .as_f64()
+            .unwrap()
+    };
+    let (reference, contact) = (share(&[]), share(&["--labels", "contact"]));
+    eprintln!("planted share: reference {reference:.4}, contact {contact:.4}");
+    assert!(contact > reference + 0.01, "{reference} {contact}");
+}
+
+#[test]
 fn method_svm_with_the_embedded_model() {
     let (d, out) = workdir();
     let input = write(d.path(), "walk.csv", v1_csv(&walk_frames(60, 0.0, 16)));

@@ -340,6 +340,11 @@ pub(crate) fn truth_for(
             .map(|l| footplant::train::labels::full_truth(&l))
             .map_err(|e| e.in_file(&takes[i]));
     }
+    if labels.len() == 1 && labels[0].as_os_str() == footplant::train::labels::FROM_CONTACT {
+        return footplant::train::contact_labels::contact_labels(take)
+            .map(|l| footplant::train::labels::full_truth(&l))
+            .map_err(|e| e.in_file(&takes[i]));
+    }
     let lp = label_path(labels, takes, i)?;
     footplant::train::labels::read_truth(&lp, &takes[i], take.n_frames())
 }

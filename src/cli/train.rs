@@ -23,15 +23,22 @@ pub(crate) struct TrainArgs {
     /// <stem>.csv for each take. A label file is CSV with `left` and `right` columns (0/1) and one row per
     /// frame of its take (other columns such as `frame`, `time` are ignored), e.g. a `detect` output edited by
     /// hand. `--labels events` (or a .c3d file per take): contact from the C3D's gait events and force
-    /// plates, each take cut to the span its events label on both feet. Without it, labels come from the
-    /// reference definition for clean mocap (toe or ankle within 4 cm of its floor level and slower than 0.5
-    /// m/s, plants >= 0.1 s, gaps <= 0.05 s filled).
+    /// plates, each take cut to the span its events label on both feet. `--labels contact` (clean mocap):
+    /// contact labels, the reference definition plus the support rule on takes without flight (while one foot
+    /// is clearly up, more than 10 cm, the other, within 5 cm of its floor level, bears the weight and is
+    /// planted whatever its speed). Without it, labels come from the reference definition for clean mocap
+    /// (toe or ankle within 4 cm of its floor level and slower than 0.5 m/s, plants >= 0.1 s, gaps <= 0.05 s
+    /// filled).
     #[arg(long, num_args = 1..)]
     labels: Vec<PathBuf>,
     /// Train on this many Kinect-like copies of each take made by the noise simulator (labels carried over)
     /// instead of the takes themselves. 0: the takes as they are.
     #[arg(long, default_value_t = 0)]
     simulate: usize,
+    /// With --simulate: add the simulator's stance slips to each copy (a supporting foot slid along the
+    /// floor for a few frames, as real Kinect v2 walks show), its labels kept planted.
+    #[arg(long)]
+    slips: bool,
     /// Noise simulator parameters (default: the calibrated ones embedded in the binary).
     #[arg(long)]
     noise: Option<PathBuf>,
@@ -68,6 +75,12 @@ pub(crate) enum FeaturesArg {
 
 pub(crate) fn cmd_train(a: TrainArgs) -> Result<()> {
     let ro = read_options(&a.read)?;
+    if a.slips && a.simulate == 0 {
+        return Err(Error::InvalidArgument(
+            "--slips adds stance slips to the Kinect-like copies: it needs --simulate N".into(),
+        ));
+    }
+    let slips = footplant::simulate::slips::SlipParams::default();
     let noise = if a.simulate > 0 {
         Some(load_noise(&a.noise)?)
     } else {
@@ -97,15 +110,18 @@ pub(crate) fn cmd_train(a: TrainArgs) -> Result<()> {
                 group,
             }),
             Some(np) => {
-                for (t, l) in footplant::train::recipe::kinect_like_with(
+                let mut copies = footplant::train::recipe::kinect_like_with(
                     &take,
                     &labels,
                     &stem(p),
                     a.simulate,
                     np,
                 )
-                .map_err(|e| e.in_file(p))?
-                {
+                .map_err(|e| e.in_file(p))?;
+                if a.slips {
+                    copies = footplant::train::recipe::with_slips(copies, &stem(p), &slips);
+                }
+                for (t, l) in copies {
                     training.push(footplant::train::TrainingTake {
                         take: t,
                         labels: l,
@@ -150,6 +166,12 @@ pub(crate) fn cmd_train(a: TrainArgs) -> Result<()> {
             a.simulate,
             a.noise.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "embedded models/kinect_noise.json, summary statistics calibrated on real Kinect recordings".into())
         ));
+        if a.slips {
+            pm.data.push(format!(
+                "with stance slips on single-support frames (src/simulate/slips.rs: rate {} per frame, {} m offsets), labels kept planted",
+                slips.rate, slips.size_m
+            ));
+        }
     }
     pm.licences = a.licence.clone();
     pm.metrics
@@ -171,7 +193,13 @@ pub(crate) fn cmd_train(a: TrainArgs) -> Result<()> {
     pm.metrics.insert("train_seconds".into(), rep.seconds);
     pm.how_measured = format!(
         "threshold accuracies: per-sample, per-foot, on the training samples themselves (not held out); svm_grouped_cv_accuracy: the chosen (nu, gamma) cell's out-of-fold accuracy with folds grouped by subject (file stem up to its first '_'); labels: {}. Held-out results: docs/evaluation.md.",
-        if a.labels.is_empty() { "the reference clean-mocap definition (src/labels.rs)" } else { "the given label files" }
+        if a.labels.is_empty() {
+            "the reference clean-mocap definition (src/train/labels.rs)"
+        } else if a.labels.len() == 1 && a.labels[0].as_os_str() == footplant::train::labels::FROM_CONTACT {
+            "contact labels, the reference clean-mocap definition plus the support rule on takes without flight (src/train/contact_labels.rs)"
+        } else {
+            "the given label files"
+        }
     );
     pm.footplant_version = env!("CARGO_PKG_VERSION").into();
     if !a.quiet {

@@ -212,11 +212,26 @@ pub(super) fn detect(
 /// plants under 0.1 s dropped, gaps up to 0.05 s filled): (left, right) bool arrays.
 #[pyfunction]
 pub(super) fn reference_labels<'py>(py: Python<'py>, take: &Take) -> PyResult<LabelPair<'py>> {
+    labels_of(py, take, crate::train::labels::reference_labels)
+}
+
+/// One of the engine's label definitions on `take`, computed with the GIL released.
+fn labels_of<'py>(
+    py: Python<'py>,
+    take: &Take,
+    rule: fn(&crate::take::Take) -> crate::Result<[Vec<bool>; 2]>,
+) -> PyResult<LabelPair<'py>> {
     let t = take.inner.clone();
-    let [l, r] = py
-        .detach(|| crate::train::labels::reference_labels(&t))
-        .map_err(to_py)?;
+    let [l, r] = py.detach(|| rule(&t)).map_err(to_py)?;
     Ok((bool_array(py, &l), bool_array(py, &r)))
+}
+
+/// Contact labels for clean mocap: the reference labels plus the support rule on takes without flight (while
+/// one foot is clearly up, more than 10 cm, the other, within 5 cm of its floor level, bears the weight and is
+/// planted whatever its speed; as `footplant train --labels contact`): (left, right) bool arrays.
+#[pyfunction]
+pub(super) fn contact_labels<'py>(py: Python<'py>, take: &Take) -> PyResult<LabelPair<'py>> {
+    labels_of(py, take, crate::train::contact_labels::contact_labels)
 }
 
 /// Read a labels CSV (`frame,left,right`, one row per frame of `take`): (left, right) bool arrays.
@@ -239,12 +254,14 @@ const _: () = assert!(crate::detect::svm::DEFAULT_MAX_SAMPLES == 12000);
 /// Train a model from labelled takes. `labels[i]` is a (left, right) pair of per-frame arrays for
 /// `takes[i]`; `groups[i]` (e.g. a subject id) keeps an actor out of the folds that test it during the
 /// cross-validation of nu and gamma (default: each take its own group). `simulate` > 0 turns each take into
-/// that many Kinect-like copies first (for clean mocap). `max_samples` caps the SVM's training samples (every
-/// m-th sample of each take; as `footplant train --max-samples`). Returns the model; `model.save(path)` writes it.
+/// that many Kinect-like copies first (for clean mocap); `slips` adds the simulator's stance slips to those
+/// copies (a supporting foot slid along the floor for a few frames, its labels kept planted; as `footplant
+/// train --slips`). `max_samples` caps the SVM's training samples (every m-th sample of each take; as
+/// `footplant train --max-samples`). Returns the model; `model.save(path)` writes it.
 #[pyfunction]
 // `max_samples` is written as a literal so Python's signature (and stubtest) sees the number; the assertion
 // above the doc comment keeps it equal to the engine's default.
-#[pyo3(signature = (takes, labels, *, groups=None, simulate=0, filter=None, svm=true, knn=true, max_samples=12000))]
+#[pyo3(signature = (takes, labels, *, groups=None, simulate=0, slips=false, filter=None, svm=true, knn=true, max_samples=12000))]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn train(
     py: Python<'_>,
@@ -252,6 +269,7 @@ pub(super) fn train(
     labels: Vec<(Bound<'_, PyAny>, Bound<'_, PyAny>)>,
     groups: Option<Vec<u32>>,
     simulate: usize,
+    slips: bool,
     filter: Option<&str>,
     svm: bool,
     knn: bool,
@@ -259,6 +277,11 @@ pub(super) fn train(
 ) -> PyResult<FootplantModel> {
     if takes.is_empty() {
         return Err(invalid("train needs at least one labelled take"));
+    }
+    if slips && simulate == 0 {
+        return Err(invalid(
+            "slips adds stance slips to the Kinect-like copies: it needs simulate > 0",
+        ));
     }
     if max_samples < 2 {
         return Err(invalid(format!(
@@ -308,13 +331,21 @@ pub(super) fn train(
                         group,
                     }),
                     Some(np) => {
-                        for (tk, l) in crate::train::recipe::kinect_like_with(
+                        let mut copies = crate::train::recipe::kinect_like_with(
                             &t,
                             &lab,
                             &t.name(),
                             simulate,
                             np,
-                        )? {
+                        )?;
+                        if slips {
+                            copies = crate::train::recipe::with_slips(
+                                copies,
+                                &t.name(),
+                                &crate::simulate::slips::SlipParams::default(),
+                            );
+                        }
+                        for (tk, l) in copies {
                             training.push(crate::train::TrainingTake {
                                 take: tk,
                                 labels: l,

@@ -37,6 +37,7 @@ fn footplant(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(signal::features, m)?)?;
     m.add_function(wrap_pyfunction!(detect::detect, m)?)?;
     m.add_function(wrap_pyfunction!(detect::reference_labels, m)?)?;
+    m.add_function(wrap_pyfunction!(detect::contact_labels, m)?)?;
     m.add_function(wrap_pyfunction!(detect::read_labels, m)?)?;
     m.add_function(wrap_pyfunction!(detect::train, m)?)?;
     Ok(())

@@ -87,6 +87,10 @@ pub type Truth = [Vec<Option<bool>>; 2];
 /// `--labels events`: the truth comes from the take's own file (a C3D's gait events and force plates).
 pub const FROM_EVENTS: &str = "events";
 
+/// `--labels contact`: contact labels computed from the clean take itself (`train::contact_labels`: the
+/// reference rule, plus the support rule on clips without flight).
+pub const FROM_CONTACT: &str = "contact";
+
 /// Whether a `--labels` argument asks for the take's own events (`events`, or a `.c3d` file).
 pub fn is_event_source(labels: &Path) -> bool {
     labels.as_os_str() == FROM_EVENTS

@@ -49,6 +49,24 @@ pub fn kinect_like(
     kinect_like_with(clean, &labels, name, copies, noise)
 }
 
+/// The same copies with the simulator's stance slips (`simulate::slips`: a supporting foot slid along the floor
+/// for a few frames, as real Kinect v2 walks show, its labels kept planted). Copy `c` draws its slips from
+/// [`seed_for`]`(name, c)`, as `examples/contact.rs` (`FP_SLIPS=1`) does.
+pub fn with_slips(
+    copies: Vec<(Take, [Vec<bool>; 2])>,
+    name: &str,
+    p: &crate::simulate::slips::SlipParams,
+) -> Vec<(Take, [Vec<bool>; 2])> {
+    copies
+        .into_iter()
+        .enumerate()
+        .map(|(c, (t, l))| {
+            let s = crate::simulate::slips::slip_copy(&t, &l, seed_for(name, c), p);
+            (s, l)
+        })
+        .collect()
+}
+
 /// Kinect-like copies of a clean clip with its per-frame labels carried over (nearest clean frame). Copy `c`
 /// uses seed [`seed_for`]`(name, c)` and [`sim_options`]`(c)`: the same on every machine.
 pub fn kinect_like_with(

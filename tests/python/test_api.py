@@ -210,6 +210,23 @@ def test_train_max_samples_caps_the_svm_training_set():
         fp.train([t], [(left, right)], max_samples=1)
 
 
+def test_training_for_contact_labels_and_stance_slips():
+    t = fp.read_take(SAMPLE)
+    ref = fp.reference_labels(t)
+    con = fp.contact_labels(t)
+    # Contact labels are the reference labels plus the support rule's plants: every reference plant stays.
+    for r, c in zip(ref, con, strict=True):
+        assert c.dtype == np.bool_ and len(c) == t.n_frames
+        assert not np.any(r & ~c)
+    with pytest.raises(fp.InvalidArgumentError, match="needs simulate"):
+        fp.train([t], [con], slips=True, svm=False)
+    plain = json.loads(fp.train([t], [con], simulate=3, svm=False).to_json())
+    slipped = json.loads(fp.train([t], [con], simulate=3, slips=True, svm=False).to_json())
+    # The slips move supporting feet in the copies (about one slip per 100 single-support frames), so what is
+    # fitted on them moves too.
+    assert slipped["knn"] != plain["knn"] and slipped["thresholds"] != plain["thresholds"]
+
+
 def test_labels_csv(tmp_path):
     t = fp.read_take(SAMPLE)
     d = fp.detect(t)
@@ -284,6 +301,7 @@ def _api_calls(take, model):
         ("detect", lambda: fp.detect(take, model).to_csv()),
         ("detect_knn", lambda: fp.detect(take, method="knn").to_csv()),
         ("reference_labels", lambda: [a.tobytes() for a in fp.reference_labels(take)]),
+        ("contact_labels", lambda: [a.tobytes() for a in fp.contact_labels(take)]),
         ("lock", lambda: fp.lock(take, d.left, d.right)["positions"].tobytes()),
         ("rigs", lambda: fp.rigs(take, ["none", "abf"])[1].rotations.tobytes()),
         ("model_json", lambda: fp.FootplantModel.from_json(model.to_json()).to_json()),
