@@ -336,7 +336,10 @@ DECODERS="h@0.15@0.45,p@0.15@0.45@12@inf@inf@0.6@0.9@0.5@1@8" FP_MOTION=1 nice -
   and the UCalgary walks (97.18 -> 96.13). An earlier writing of this paragraph gave real unambiguous -3.25
   points: it compared this run, on the merged code with the whole-take truth, against the table's row from the
   issue-17 branch; the loss was the truth's, on the two body-switch takes. **The shipped SVM stays as it
-  was** (CMU only, reference labels, no slips): the contact labels lose more than they gain, by little.
+  was** (CMU only, reference labels, no slips): the contact labels lose more than they gain, by little. Since
+  2026-12-25 a user trains that way with `footplant train mocap/*.bvh --labels contact --simulate 3 --slips`
+  (in Python `fp.contact_labels(take)` and `fp.train(..., simulate=3, slips=True)`), the slips drawn from the
+  harness's seeds (`train::recipe::with_slips`).
 * **Training on the gait recordings** (the physical track's 42 Kinect-like copies of the force-plate and
   gait-event walks, all permissively licensed, added to every training set:
   `footplant eval --physical ../shared/data --physical-out /tmp/phys`, then `FP_GAIT=/tmp/phys FP_TAG=gait`
