@@ -1037,13 +1037,12 @@ def flight_context(ev, times, st):
     return (times - last_t <= st["context_s"]) | (next_t - times <= st["context_s"])
 
 
-def unsupported_costs(ev, times, st):
-    """src/detect/support.rs `unsupported_costs`: the cost of "neither foot planted" per sample; small within
-    `context_s` of flight evidence, `unsupported_cost` elsewhere."""
+def unsupported_costs(ev, near, st):
+    """src/detect/support.rs `unsupported_costs_in`: the cost of "neither foot planted" per sample; small in
+    a flight context (`near`, from `flight_context`), `unsupported_cost` elsewhere."""
     e = np.clip(ev, 0.0, 1.0)
     if st["context_s"] <= 0.0:
         return max(st["unsupported_cost"], 0.0) * (1.0 - e)
-    near = flight_context(ev, times, st)
     return np.where(near, max(st["flight_context_cost"], 0.0) * (1.0 - e), max(st["unsupported_cost"], 0.0))
 
 
@@ -1052,11 +1051,11 @@ def fast_foot_costs(ev, in_context, toe_v, ankle_v, st):
     faster than `fast_foot_mps` costs `fast_foot_cost` x evidence more as planted. Model files from before it
     lack its fields; the engine's serde defaults are these."""
     c = st.get("fast_foot_cost", 4.0)
+    if c <= 0.0:
+        return np.zeros(len(ev))
     v = np.minimum(toe_v, ankle_v)
     with np.errstate(invalid="ignore"):
         fast = in_context & np.isfinite(v) & (v > st.get("fast_foot_mps", 0.5))
-    if c <= 0.0:
-        return np.zeros(len(ev))
     return np.where(fast, c * np.clip(ev, 0.0, 1.0), 0.0)
 
 
@@ -1145,7 +1144,8 @@ def support_decide(
     if along is not None and leg is not None and st.get("seated_lift_m", 0.05) > 0.0:
         low = [np.minimum(toe[f], ankle[f]) for f in range(2)]
         ev = np.maximum(ev, seated_evidence(low, pelvis, along, leg, times, st))
-    costs = unsupported_costs(ev, times, st)
+    ctx = flight_context(ev, times, st)
+    costs = unsupported_costs(ev, ctx, st)
     c = max(st["foot_lift_cost"], 0.0)
     # Model files from before the clear-lift cost lack its fields; the engine's serde defaults are these.
     c2 = max(st.get("clear_lift_cost", 4.0), 0.0)
@@ -1156,7 +1156,6 @@ def support_decide(
         for f in range(2)
     ]
     if toe_v is not None and ankle_v is not None:
-        ctx = flight_context(ev, times, st)
         lift = [lift[f] + fast_foot_costs(ev, ctx, toe_v[f], ankle_v[f], st) for f in range(2)]
     raw = decode_pair(p, times, costs, lift, smoothing["switch_time_s"], smoothing.get("threshold", 0.5))
     cleaned = [clean_spans(raw[f], times, ends) for f in range(2)]

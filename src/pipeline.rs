@@ -344,10 +344,11 @@ fn support_decisions(
 ) -> [Vec<bool>; 2] {
     let times = &analysis.samples.times;
     let evidence = flight_evidence(analysis, take, &smoothing.support);
-    let costs = crate::detect::support::unsupported_costs(&evidence, times, &smoothing.support);
+    let in_context = crate::detect::support::flight_context(&evidence, times, &smoothing.support);
+    let costs =
+        crate::detect::support::unsupported_costs_in(&evidence, &in_context, &smoothing.support);
     let f = &analysis.features;
     let col = |foot: usize, n: &str| f.column(foot, n).unwrap_or_else(|| vec![f64::NAN; f.n]);
-    let in_context = crate::detect::support::flight_context(&evidence, times, &smoothing.support);
     let lift = [0, 1].map(|foot| {
         let mut c = crate::detect::support::foot_lift_costs(
             &col(foot, "toe_height_rel"),

@@ -270,14 +270,23 @@ pub fn flight_context(evidence: &[f64], times: &[f64], s: &SupportSettings) -> V
 /// ([`flight_context`]) `flight_context_cost * (1 - evidence)`, elsewhere `unsupported_cost`; with
 /// `context_s` 0, `unsupported_cost * (1 - evidence)` everywhere.
 pub fn unsupported_costs(evidence: &[f64], times: &[f64], s: &SupportSettings) -> Vec<f64> {
-    let n = evidence.len().min(times.len());
+    unsupported_costs_in(evidence, &flight_context(evidence, times, s), s)
+}
+
+/// [`unsupported_costs`] with the flight context already found (`in_context`, from [`flight_context`]), for
+/// callers that also need it for [`fast_foot_costs`].
+pub fn unsupported_costs_in(
+    evidence: &[f64],
+    in_context: &[bool],
+    s: &SupportSettings,
+) -> Vec<f64> {
+    let n = evidence.len().min(in_context.len());
     let e = |i: usize| evidence[i].clamp(0.0, 1.0);
     if s.context_s <= 0.0 {
         return (0..n)
             .map(|i| s.unsupported_cost.max(0.0) * (1.0 - e(i)))
             .collect();
     }
-    let in_context = flight_context(evidence, times, s);
     (0..n)
         .map(|i| {
             if in_context[i] {
