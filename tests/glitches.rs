@@ -359,15 +359,17 @@ fn check_kind(g: Glitch, takes: &[PathBuf]) {
     // of the same body is detected on (take::plausible::SHORT_STRETCH_S) jump 99.57 % (1 under, worst 94.75 %),
     // and since the floor fit's annealed start (signal::ground) jump 99.57 % (1
     // under, worst 94.88 %, one frame-foot short), and since each stretch is filtered once (pipeline::relevel)
-    // jump 99.55 % (the same take under) (docs/reliability.md). The scrambled frame meets the per-take
-    // target and is held to it; for the jump and the zeros the floors asserted here are the measured worst with
-    // a margin, so a regression still fails; their per-take target is not met.
+    // jump 99.55 % (the same take under), and since the test's copies keep the take's tracking states and the
+    // floor and the foot levels leave inferred samples out (41da7ec) none under (99.56 % at a340b73)
+    // (docs/reliability.md). The scrambled frame and the jump meet
+    // the per-take target and are held to it; for the zeros the floor asserted here is the measured worst
+    // (90.59 %, UCalgary sub5 Run1, whose lowest right-toe samples lie in the zeroed frames) with a margin, so a
+    // regression still fails; its per-take target is not met.
     assert!(
         same as f64 >= 0.95 * all as f64,
         "{g:?}: labels away from the glitch equal on {same} of {all} frame-feet"
     );
     let floor = match g {
-        Glitch::Jump => 0.93,
         Glitch::Zeros => 0.88,
         _ => 0.95,
     };
