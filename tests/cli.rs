@@ -1266,12 +1266,9 @@ fn contact_labels_plant_the_feet_the_reference_rule_leaves_sliding() {
     // CMU 16_08 (run, sudden stop): the support rule plants a foot within 5 cm of its floor level while the
     // other is clearly up, whatever its speed; the reference rule leaves such a foot lifted where it moves
     // faster than 0.5 m/s. On this clip the contact labels plant 5 points more of the samples.
-    let Some(root) = data_dir() else { return };
-    let p = root.join("mocap/cmu/16_08.bvh");
-    if !p.is_file() {
-        eprintln!("skipping: {} not found", p.display());
+    let Some(p) = data_file("mocap/cmu/16_08.bvh") else {
         return;
-    }
+    };
     let (_d, out) = workdir();
     let share = |labels: &[&str]| -> f64 {
         let model = out.join("m.json");
@@ -1333,13 +1330,7 @@ fn method_svm_with_the_embedded_model() {
 
 #[test]
 fn detect_one_real_file_of_each_layout() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data");
-    if !root.is_dir() {
-        eprintln!(
-            "skipping: ../shared/data not found (real data is only present inside the workplace)"
-        );
-        return;
-    }
+    let Some(root) = data_dir() else { return };
     let first = |rel: &str, keep: &dyn Fn(&str) -> bool| -> PathBuf {
         let mut v: Vec<PathBuf> = Vec::new();
         let mut stack = vec![root.join(rel)];

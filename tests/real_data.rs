@@ -7,7 +7,7 @@
 //! estimate and leg lengths were set after measuring the real values (quoted next to each bound) with margin.
 
 mod common;
-use common::data_dir;
+use common::{data_dir, data_file};
 use footplant::model::Model;
 use footplant::output;
 use footplant::pipeline::{self, DetectOptions, Detection};
@@ -518,12 +518,9 @@ fn bandai_every_bvh() {
 /// lifted left foot, and the shipped detector's "planted" counted as errors.
 #[test]
 fn real_truth_after_a_body_switch_uses_the_stretch_floor() {
-    let Some(root) = data_dir() else { return };
-    let p = root.join("kinect_v1/utkinect/joints_s03_e01.txt");
-    if !p.is_file() {
-        eprintln!("skipping: {} not found", p.display());
+    let Some(p) = data_file("kinect_v1/utkinect/joints_s03_e01.txt") else {
         return;
-    }
+    };
     let t = take::read(&p, &Default::default()).unwrap();
     let b = t.glitches.breaks.first().map(|b| b.frame);
     assert_eq!(b, Some(506), "the body switch this test is about");
@@ -555,13 +552,11 @@ fn real_truth_after_a_body_switch_uses_the_stretch_floor() {
 /// the left foot, on the floor from frame 4 (the support rule's truth there), carries the walker.
 #[test]
 fn a_skeleton_that_snaps_down_as_tracking_starts_leaves_the_walker_supported() {
-    let Some(root) = data_dir() else { return };
-    let p =
-        root.join("kinect_v2/ucalgary/sub4/Run6/subject4_Seq_6_Gen_M_GeometricPositions_AL.csv");
-    if !p.is_file() {
-        eprintln!("skipping: {} not found", p.display());
+    let Some(p) =
+        data_file("kinect_v2/ucalgary/sub4/Run6/subject4_Seq_6_Gen_M_GeometricPositions_AL.csv")
+    else {
         return;
-    }
+    };
     let t = take::read(&p, &Default::default()).unwrap();
     // The snap this test is about, measured on the file's own pelvis (SpineBase) heights along the skeleton's up.
     let pel = t.joint(Role::Pelvis).unwrap();
@@ -601,12 +596,9 @@ fn a_skeleton_that_snaps_down_as_tracking_starts_leaves_the_walker_supported() {
 
 #[test]
 fn a_sitter_on_a_high_stool_is_held_by_the_seat_not_by_a_foot() {
-    let Some(root) = data_dir() else { return };
-    let p = root.join("mocap/cmu/14_27.bvh");
-    if !p.is_file() {
-        eprintln!("skipping: {} not found", p.display());
+    let Some(p) = data_file("mocap/cmu/14_27.bvh") else {
         return;
-    }
+    };
     let t = take::read(&p, &Default::default()).unwrap();
     // CMU 14_27, "sit on high stool, stand up": frames where the reference rule has both feet lifted for at
     // least a second (the sitter's feet off the floor), measured on the clean clip itself.
@@ -649,17 +641,14 @@ fn a_sitter_on_a_high_stool_is_held_by_the_seat_not_by_a_foot() {
 
 #[test]
 fn a_hoppers_moving_foot_is_not_held_planted_through_the_hop() {
-    let Some(root) = data_dir() else { return };
-    let hop = root.join("mocap/cmu/49_02.bvh");
-    let kick = root.join(
-        "kinect_v1/kinder_gator/Children/POSE-p106_52-Kick-a-ball-as-far-as-you-can-with-the-other-leg-1455361746534.csv",
-    );
-    for p in [&hop, &kick] {
-        if !p.is_file() {
-            eprintln!("skipping: {} not found", p.display());
-            return;
-        }
-    }
+    let (Some(hop), Some(kick)) = (
+        data_file("mocap/cmu/49_02.bvh"),
+        data_file(
+            "kinect_v1/kinder_gator/Children/POSE-p106_52-Kick-a-ball-as-far-as-you-can-with-the-other-leg-1455361746534.csv",
+        ),
+    ) else {
+        return;
+    };
     let model = Model::embedded().unwrap();
     let mut off = model.clone();
     off.smoothing.support.fast_foot_cost = 0.0;

@@ -71,3 +71,14 @@ pub fn data_dir() -> Option<PathBuf> {
         None
     }
 }
+
+/// A file of the shared data folder (`rel` inside it), or None (with a note on stderr naming what is absent).
+pub fn data_file(rel: &str) -> Option<PathBuf> {
+    let p = data_dir()?.join(rel);
+    if p.is_file() {
+        Some(p)
+    } else {
+        eprintln!("skipping: {} not found", p.display());
+        None
+    }
+}
