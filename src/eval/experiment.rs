@@ -109,7 +109,37 @@ fn files(dir: &Path, pred: &dyn Fn(&str) -> bool) -> Vec<PathBuf> {
         }
     }
     out.sort();
-    out
+    once_each(out)
+}
+
+/// `paths` without the files whose bytes equal an earlier one's. Data sets ship copies: three pairs of UCalgary
+/// walks are byte-identical as distributed (sub4 Run1 and Run2 are sub10 Run1 and Run2, sub6 Run5 is Run6), and
+/// a recording scored twice, under two subjects, weighs double in every real-track figure. A file that cannot be
+/// read is kept, for the reader to report.
+fn once_each(paths: Vec<PathBuf>) -> Vec<PathBuf> {
+    use std::collections::hash_map::DefaultHasher;
+    use std::hash::{Hash, Hasher};
+    // Kept files by the hash of their bytes; a hit is compared byte for byte.
+    let mut kept: std::collections::HashMap<u64, Vec<PathBuf>> = Default::default();
+    paths
+        .into_iter()
+        .filter(|p| {
+            let Ok(bytes) = std::fs::read(p) else {
+                return true;
+            };
+            let mut h = DefaultHasher::new();
+            bytes.hash(&mut h);
+            let same = kept.entry(h.finish()).or_default();
+            if same
+                .iter()
+                .any(|q| std::fs::read(q).is_ok_and(|b| b == bytes))
+            {
+                return false;
+            }
+            same.push(p.clone());
+            true
+        })
+        .collect()
 }
 
 fn stem(p: &Path) -> String {
@@ -710,7 +740,7 @@ fn pct(c: &Counts) -> String {
 const PROTOCOL: &str = "## Protocol\n\n\
 * **CMU Kinect-like, held-out subjects**: each of the CMU clips is turned into 3 Kinect-like takes by the calibrated noise simulator (docs/noise-simulator.md), with the reference labels of the clean clip carried over (toe or ankle within 4 cm of its floor level and slower than 0.5 m/s, plants >= 0.1 s, gaps <= 0.05 s filled). Subjects are dealt into 4 folds; every model scoring a fold was trained on the other folds' subjects only.\n\
 * **Bandai Kinect-like**: the Bandai-Namco clips (another studio, other actors and skeleton), one Kinect-like copy each, labelled the same way; never trained on. Scored with models trained on all CMU clips.\n\
-* **Real Kinect, unambiguous frames** (Kinder-Gator, UTKinect, UCalgary, Khokhlova; never trained on): the standing \"Raise-your-hand\" takes have both feet planted on every frame; elsewhere a foot whose toe and ankle are both more than 10 cm above their floor levels (5-sample running median) is not planted, and in takes without flight phases the other foot, if within 5 cm, is planted (src/eval.rs). Other frames are not counted.\n\
+* **Real Kinect, unambiguous frames** (Kinder-Gator, UTKinect, UCalgary, Khokhlova; never trained on): the standing \"Raise-your-hand\" takes have both feet planted on every frame; elsewhere a foot whose toe and ankle are both more than 10 cm above their floor levels (5-sample running median) is not planted, and in takes without flight phases the other foot, if within 5 cm, is planted (src/eval.rs). Other frames are not counted. A file whose bytes equal one read before is read once: UCalgary ships three walks twice (sub4 Run1 and Run2 as sub10 Run1 and Run2, sub6 Run5 as Run6), which leaves 147 of the 150 real takes.\n\
 * Every row of a table is the whole `detect` pipeline with the named classifier; baselines and KNN are fitted on the same training takes as the SVM. All SVM rows use the extended features and the abf filter unless named otherwise; \"svm + pair decoder (shipped)\" is the shipped recipe (`footplant train --simulate 3`: both feet decoded together, each switching as an HMM with a 0.15 s switch time, decision threshold 0.45, neither foot planted only with evidence of flight; src/detect/support.rs), \"svm + hmm\" the same model decoded per foot by the HMM (shipped before issue 17), \"svm + pair decoder, no flight evidence\" the pair decoder with neither foot planted always costing, \"svm, threshold at 0.5\" the same model decided frame by frame at 0.5, and the filter and feature comparisons below are made with thresholding.\n";
 
 /// Ablations measured with the quick harness (`examples/diag.rs`), kept in the report so every choice of the
@@ -982,6 +1012,35 @@ pub fn report(res: &Results, command: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::ABLATIONS;
+
+    #[test]
+    fn a_file_byte_identical_to_an_earlier_one_is_read_once() {
+        let dir = std::env::temp_dir().join(format!("fp_once_each_{}", std::process::id()));
+        for (sub, body) in [
+            ("a", "1,2\n"),
+            ("b", "1,2\n"),
+            ("c", "1,2,3\n"),
+            ("d", "1,2\n"),
+        ] {
+            std::fs::create_dir_all(dir.join(sub)).unwrap();
+            std::fs::write(dir.join(sub).join("take.csv"), body).unwrap();
+        }
+        std::fs::write(dir.join("c").join("other.txt"), "1,2\n").unwrap();
+        let kept = super::files(&dir, &|n| n.ends_with(".csv"));
+        let names: Vec<String> = kept
+            .iter()
+            .map(|p| {
+                p.strip_prefix(&dir)
+                    .unwrap()
+                    .to_string_lossy()
+                    .replace('\\', "/")
+            })
+            .collect();
+        std::fs::remove_dir_all(&dir).unwrap();
+        // The first in path order stays; the copies b and d go; c differs by one field. A file the predicate
+        // leaves out does not count as an earlier copy.
+        assert_eq!(names, ["a/take.csv", "c/take.csv"]);
+    }
 
     /// `footplant eval --report` writes ABLATIONS into docs/evaluation.md, but the harness's measurements are
     /// written up by hand in both places between full evaluations; this keeps the committed report and the
