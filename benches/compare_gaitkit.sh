@@ -83,8 +83,12 @@ fi
 for p in $physical; do
   args+=(--labelled "physical: $(basename "$p")=$p")
 done
-mapfile -t normal < <(ls "$data"/kinect_v2/ucalgary/sub*/Run*/*_GeometricPositions_N.csv | sort -V)
-mapfile -t limp < <(ls "$data"/kinect_v2/ucalgary/sub*/Run*/*_GeometricPositions_A[LR].csv | sort -V)
+# Each recording once: UCalgary ships three walks twice, byte for byte (sub4 Run1 and Run2 as sub10 Run1 and
+# Run2, sub6 Run5 as Run6), and a copy would weigh double on both sides; `footplant eval --protocol` reads each
+# file once too (src/eval/experiment.rs, once_each). The first in `sort -V` order stays.
+once_each() { xargs -r -d '\n' md5sum | awk '!seen[$1]++ { sub(/^[0-9a-f]+  /, ""); print }'; }
+mapfile -t normal < <(ls "$data"/kinect_v2/ucalgary/sub*/Run*/*_GeometricPositions_N.csv | sort -V | once_each)
+mapfile -t limp < <(ls "$data"/kinect_v2/ucalgary/sub*/Run*/*_GeometricPositions_A[LR].csv | sort -V | once_each)
 for f in "${normal[@]}"; do args+=(--walk "UCalgary walks (real Kinect v2)=$f"); done
 for f in "${limp[@]}"; do args+=(--walk "UCalgary limps (real Kinect v2)=$f"); done
 args+=(--walk "Khokhlova walk (real Kinect v2)=$data/kinect_v2/khokhlova/JointsInfo_withZeros.txt")
