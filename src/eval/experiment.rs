@@ -1015,7 +1015,8 @@ mod tests {
 
     #[test]
     fn a_file_byte_identical_to_an_earlier_one_is_read_once() {
-        let dir = std::env::temp_dir().join(format!("fp_once_each_{}", std::process::id()));
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
         for (sub, body) in [
             ("a", "1,2\n"),
             ("b", "1,2\n"),
@@ -1026,17 +1027,16 @@ mod tests {
             std::fs::write(dir.join(sub).join("take.csv"), body).unwrap();
         }
         std::fs::write(dir.join("c").join("other.txt"), "1,2\n").unwrap();
-        let kept = super::files(&dir, &|n| n.ends_with(".csv"));
+        let kept = super::files(dir, &|n| n.ends_with(".csv"));
         let names: Vec<String> = kept
             .iter()
             .map(|p| {
-                p.strip_prefix(&dir)
+                p.strip_prefix(dir)
                     .unwrap()
                     .to_string_lossy()
                     .replace('\\', "/")
             })
             .collect();
-        std::fs::remove_dir_all(&dir).unwrap();
         // The first in path order stays; the copies b and d go; c differs by one field. A file the predicate
         // leaves out does not count as an earlier copy.
         assert_eq!(names, ["a/take.csv", "c/take.csv"]);
