@@ -1,7 +1,8 @@
 //! Every input the fuzzers (fuzz/, docs/reliability.md) found crashing, hanging or breaking a contract, replayed
 //! through the same checks as the fuzz targets, in process. Inputs live in `tests/fuzz_regressions/<target>/`,
-//! where the folder names the fuzz target and so how the bytes are read (`checks::target_file_name`: `take_csv`
-//! as `x.csv`, `take_text` as `x.txt` with each text layout also forced, `take_ntu` as `x.skeleton`, ...),
+//! where the folder names the fuzz target and so how the bytes are read (`checks::target_file_name`, which the
+//! targets read through too: `take_csv` as `fuzz.csv`, `take_text` as `fuzz.txt` with each text layout also
+//! forced, `take_ntu` as `fuzz.skeleton`, ...),
 //! `model` as a model file used on a small fixed take.
 
 use footplant::model::Model;

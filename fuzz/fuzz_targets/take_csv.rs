@@ -4,5 +4,5 @@
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
-    footplant_fuzz::take_bytes(data, "fuzz.csv");
+    footplant_fuzz::take_target(data, "take_csv");
 });

@@ -93,17 +93,18 @@ fn detect_and_lock(t: &Take, model: &Model, original: &[u8], what: &str) {
 }
 
 /// The file name each take target reads its bytes as (the name picks the reader and the forced layouts of
-/// [`take_bytes`]); `tests/fuzz_regressions.rs` replays a target's folder under the same name.
+/// [`take_bytes`]): the fuzz targets read their inputs through it (`take_target` in lib.rs) and
+/// `tests/fuzz_regressions.rs` replays a target's folder under the same name, so a finding replays as found.
 pub fn target_file_name(target: &str) -> Option<&'static str> {
     Some(match target {
-        "take_csv" => "x.csv",
-        "take_text" => "x.txt",
-        "take_bvh" => "x.bvh",
-        "take_azure" => "x.json",
-        "take_ntu" => "x.skeleton",
-        "take_msr_action3d" => "x_skeleton3D.txt",
-        "take_msrc12" => "x_msrc12.csv",
-        "take_kinect_v2_csv" => "x_kinectreader.csv",
+        "take_csv" => "fuzz.csv",
+        "take_text" => "fuzz.txt",
+        "take_bvh" => "fuzz.bvh",
+        "take_azure" => "fuzz.json",
+        "take_ntu" => "fuzz.skeleton",
+        "take_msr_action3d" => "fuzz_skeleton3D.txt",
+        "take_msrc12" => "fuzz_msrc12.csv",
+        "take_kinect_v2_csv" => "fuzz_kinectreader.csv",
         _ => return None,
     })
 }

@@ -3,8 +3,11 @@
 
 mod checks;
 
-/// Read `data` as a file called `name` (the extension picks the reader), then detect, write and lock.
-pub fn take_bytes(data: &[u8], name: &str) {
+/// Read `data` as the file that take target `target` reads ([`checks::target_file_name`]: the name picks the
+/// reader), then detect, write and lock.
+pub fn take_target(data: &[u8], target: &str) {
+    let name = checks::target_file_name(target)
+        .unwrap_or_else(|| panic!("{target} is not a take target of checks::target_file_name"));
     checks::take_bytes(data, name, "fuzz input");
 }
 
