@@ -1,6 +1,7 @@
 """File > Import > Kinect Take: the armature follows the take, in Blender's convention, not mirrored."""
 
 import re
+import warnings
 
 import bpy
 import numpy as np
@@ -137,7 +138,13 @@ def test_every_real_layout_imports_and_detects(rel):
     # The keys are the engine's detection, row for row (what footplant detect writes).
     from helpers import planted_rows
 
-    det = fp.detect(take)
+    # One FootplantWarning for a take with glitches, none for a clean one: of these files only the Khokhlova
+    # walk has any (its sensor lost the body for 143 frames).
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        det = fp.detect(take)
+    got = [str(w.message) for w in caught if issubclass(w.category, fp.FootplantWarning)]
+    assert len(got) == (1 if "withZeros" in rel else 0), got
     for foot in names.FEET:
         _, v = planted_rows(obj, foot)
         assert np.array_equal(v.astype(bool), getattr(det, foot))
