@@ -189,6 +189,9 @@ pub fn positions_csv(take: &Take, original: &[u8], positions: &[Vec3]) -> Result
             .and_then(|d| d.bytes().next())
             .unwrap_or(b',');
         let decimal_comma = take.metadata.get("csv_decimal").is_some_and(|d| d == ",");
+        // UTF-16 text as the reader decoded it (the caller encodes the result back, `encoded_like`).
+        let (original, _) = crate::take::encoding::to_utf8(original)?;
+        let original = &*original;
         let mut rdr = crate::take::csv::reader_builder(delimiter).from_reader(original);
         let syntax = |e: ::csv::Error| {
             Error::format(
@@ -202,8 +205,15 @@ pub fn positions_csv(take: &Take, original: &[u8], positions: &[Vec3]) -> Result
         let blank = |r: &::csv::ByteRecord| r.iter().all(|f| f.iter().all(u8::is_ascii_whitespace));
         let mut rec = ::csv::ByteRecord::new();
         let mut header: Option<Vec<String>> = None;
+        // An Excel `sep=` line is given back as it was, before the header.
+        let mut sep: Option<::csv::ByteRecord> = None;
         while rdr.read_byte_record(&mut rec).map_err(syntax)? {
             if !blank(&rec) {
+                let line = crate::take::csv::record_line(original, rec.position());
+                if sep.is_none() && crate::take::csv::skip_sep_record(&rec, delimiter, line)? {
+                    sep = Some(rec.clone());
+                    continue;
+                }
                 header = Some(
                     rec.iter()
                         .map(|f| String::from_utf8_lossy(f).into_owned())
@@ -216,11 +226,22 @@ pub fn positions_csv(take: &Take, original: &[u8], positions: &[Vec3]) -> Result
             Error::content(Default::default(), "empty file: no header and no frames")
         })?;
         let (lay, ..) = crate::take::csv::layout(&header)?;
+        // Line ends as the file's own (Windows spreadsheets write CRLF), so rows left alone stay byte-identical.
+        let crlf =
+            memchr::memchr(b'\n', original).is_some_and(|k| k > 0 && original[k - 1] == b'\r');
         let mut w = ::csv::WriterBuilder::new()
             .flexible(true)
             .delimiter(delimiter)
+            .terminator(if crlf {
+                ::csv::Terminator::CRLF
+            } else {
+                ::csv::Terminator::Any(b'\n')
+            })
             .from_writer(Vec::with_capacity(original.len() + original.len() / 8));
         let io = |e: ::csv::Error| Error::InvalidArgument(format!("writing CSV: {e}"));
+        if let Some(sep) = &sep {
+            w.write_byte_record(sep).map_err(io)?;
+        }
         w.write_byte_record(&::csv::ByteRecord::from(header.clone()))
             .map_err(io)?;
         let mut f = 0usize;
@@ -274,6 +295,19 @@ pub fn positions_csv(take: &Take, original: &[u8], positions: &[Vec3]) -> Result
         });
     }
     Ok(named_csv(take, positions))
+}
+
+/// `text` (from [`positions_csv`]) as the bytes to write: in the take's own text encoding (a UTF-16 file is
+/// given back as UTF-16, with its byte-order mark; `take::encoding`), else as it is.
+pub fn encoded_like(take: &Take, text: &str) -> Vec<u8> {
+    use crate::take::encoding::{self, Encoding};
+    let enc = take
+        .metadata
+        .get("text_encoding")
+        .and_then(|n| Encoding::from_name(n))
+        .filter(|_| take.format == Format::Csv)
+        .unwrap_or(Encoding::Utf8);
+    encoding::encode(text, enc)
 }
 
 /// `frame,time,<Joint>X,<Joint>Y,<Joint>Z,...` in metres, y up, empty cells for missing joints: the layout

@@ -696,6 +696,12 @@ fn malformed_cases() -> Vec<Case> {
             let row = |id: usize| format!("{id}{}\n", " 0.5".repeat(60));
             row(1) + &row(2) + "3 0.5 0.5\n"
         }, "{take}, line 3: 3 fields where the UTKinect layout has 61 (frame id + 20 joints x 3)"),
+        case("sep_pipe.csv", "sep=|\n".to_string() + &v1_csv(&walk_frames(40, 0.0, 5)).replace(',', "|"), "{take}, line 1: the 'sep=' line names '|' as the delimiter; footplant reads files separated by ',', ';' or tabs"),
+        case("utf16_cut.csv", {
+            // Excel's "Unicode Text" (UTF-16LE with a byte-order mark), its last byte lost: half of the LF that ends line 41.
+            let b: Vec<u8> = [0xFF, 0xFE].into_iter().chain(v1_csv(&walk_frames(40, 0.0, 5)).encode_utf16().flat_map(u16::to_le_bytes)).collect();
+            b[..b.len() - 1].to_vec()
+        }, "{take}, line 41: UTF-16LE text with an odd number of bytes (the file is cut off)"),
         case("unknown.xyz", &b"\x00\x01 this is not a take \xff\xfe\n1 2 3\n"[..], "{take}: unknown take format (extension '.xyz' and content match no reader; use --format csv|utkinect|kinect-v2-stream|bvh|azure-json|ntu-skeleton|msr-action3d|msrc12|kinect-v2-csv|c3d)"),
         case("junk.c3d", &b"frame,time\n0,0\n"[..], "{take}: not a C3D file (too short, or header byte 2 is not 0x50)"),
         case("cut.c3d", [&[2u8, 0x50][..], &[0u8; 598][..]].concat(), "{take}: truncated: 600 bytes, a C3D file has a header block and a parameter block (1024 bytes) at least"),
@@ -1522,5 +1528,85 @@ fn glitches_get_an_answer_and_one_warning_line() {
             "footplant: warning: {}: frames 90-179 in other units (x0.001), rescaled; track break at frame 90",
             take.display()
         )
+    );
+}
+
+/// `text` as UTF-16LE with a byte-order mark (Excel's "Unicode Text", Windows PowerShell 5's `>`).
+fn utf16le(text: &str) -> Vec<u8> {
+    [0xFF, 0xFE]
+        .into_iter()
+        .chain(text.encode_utf16().flat_map(u16::to_le_bytes))
+        .collect()
+}
+
+#[test]
+fn lock_and_denoise_give_a_windows_file_back_in_its_own_dialect() {
+    // A CSV as Windows tools write it comes back as they wrote it: the same encoding, line ends, delimiter,
+    // decimal separator and Excel `sep=` line, with the same numbers as the plain comma file gets.
+    let (d, out) = workdir();
+    let plain = v1_csv(&walk_frames(90, 0.0, 8));
+    let semi = |s: &str| {
+        s.lines()
+            .enumerate()
+            .map(|(i, l)| {
+                let l = l.replace(',', ";");
+                (if i == 0 { l } else { l.replace('.', ",") }) + "\n"
+            })
+            .collect::<String>()
+    };
+    let crlf = |s: &str| s.replace('\n', "\r\n");
+    let base = write(d.path(), "plain.csv", &plain);
+    for verb in ["lock", "denoise"] {
+        let o = run([
+            OsStr::new(verb),
+            base.as_os_str(),
+            OsStr::new("-o"),
+            out.join("plain_out.csv").as_os_str(),
+        ]);
+        assert_ok(&o, verb);
+        let want = std::fs::read_to_string(out.join("plain_out.csv")).unwrap();
+        assert_ne!(want, plain, "{verb} changed nothing to compare");
+        let tabbed = |s: &str| s.replace(',', "\t");
+        let copies: Vec<(&str, Vec<u8>, Vec<u8>)> = vec![
+            ("CRLF", crlf(&plain).into_bytes(), crlf(&want).into_bytes()),
+            (
+                "sep=; CRLF, decimal comma",
+                crlf(&format!("sep=;\n{}", semi(&plain))).into_bytes(),
+                crlf(&format!("sep=;\n{}", semi(&want))).into_bytes(),
+            ),
+            (
+                "UTF-16LE tab CRLF",
+                utf16le(&crlf(&tabbed(&plain))),
+                utf16le(&crlf(&tabbed(&want))),
+            ),
+        ];
+        for (what, input, expect) in copies {
+            let take = write(d.path(), "copy.csv", &input);
+            let target = out.join("copy_out.csv");
+            let o = run([
+                OsStr::new(verb),
+                take.as_os_str(),
+                OsStr::new("-o"),
+                target.as_os_str(),
+            ]);
+            assert_ok(&o, &format!("{verb} {what}"));
+            let got = std::fs::read(&target).unwrap();
+            assert!(
+                got == expect,
+                "{verb} {what}: the output is not the plain file's output in the input's dialect\n{}",
+                String::from_utf8_lossy(&got[..got.len().min(400)])
+            );
+        }
+    }
+    // `info` says how the file was read.
+    let take = write(d.path(), "unicode.txt", utf16le(&crlf(&semi(&plain))));
+    let o = run([OsStr::new("info"), take.as_os_str()]);
+    assert_ok(&o, "info");
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        text.contains(
+            "layout     csv (kinect_v1 skeleton; ';' separated, decimal comma; UTF-16LE)"
+        ),
+        "{text}"
     );
 }

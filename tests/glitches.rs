@@ -402,6 +402,32 @@ fn frames_of_zeros_are_missing() {
     check_kind(Glitch::Zeros, &kinect_takes(&root));
 }
 
+/// `text` as UTF-16 with a byte-order mark (`le`: little-endian, as Excel's "Unicode Text" export and Windows
+/// PowerShell 5 write it).
+fn utf16(text: &[u8], le: bool) -> Vec<u8> {
+    let t = String::from_utf8_lossy(text);
+    let units = t.encode_utf16();
+    if le {
+        [0xFF, 0xFE]
+            .into_iter()
+            .chain(units.flat_map(u16::to_le_bytes))
+            .collect()
+    } else {
+        [0xFE, 0xFF]
+            .into_iter()
+            .chain(units.flat_map(u16::to_be_bytes))
+            .collect()
+    }
+}
+
+/// `bytes` with CRLF line ends.
+fn crlf(bytes: &[u8]) -> Vec<u8> {
+    String::from_utf8_lossy(bytes)
+        .replace("\r\n", "\n")
+        .replace('\n', "\r\n")
+        .into_bytes()
+}
+
 /// A copy of `bytes` (a comma-separated take) in another dialect: `;` with decimal commas in the data rows, or
 /// tabs.
 fn dialect(bytes: &[u8], delimiter: char) -> Vec<u8> {
@@ -418,7 +444,7 @@ fn dialect(bytes: &[u8], delimiter: char) -> Vec<u8> {
 }
 
 #[test]
-fn semicolon_and_tab_copies_of_real_takes_detect_byte_identically() {
+fn semicolon_tab_and_windows_copies_of_real_takes_detect_byte_identically() {
     let Some(root) = data_dir() else { return };
     // A Kinder-Gator take (timestamps, 20 joints) and a UCalgary take (spaced names, derived columns).
     let picks: Vec<PathBuf> = kinect_takes(&root)
@@ -440,13 +466,28 @@ fn semicolon_and_tab_copies_of_real_takes_detect_byte_identically() {
         let (o, want) = detect(&orig, &dir.path().join("orig_out.csv"));
         assert_ok(&o, "original");
         assert!(want.lines().count() > 10);
-        for d in [';', '\t'] {
-            let copy = write(dir.path(), "copy.csv", dialect(&bytes, d));
+        let (semi, tab) = (dialect(&bytes, ';'), dialect(&bytes, '\t'));
+        // What spreadsheets and Windows tools write: the two dialects; Excel's `sep=` first line; CRLF line
+        // ends; Excel's "Unicode Text" export (UTF-16LE, tabs, CRLF, saved as .txt); big-endian UTF-16.
+        let copies: Vec<(&str, &str, Vec<u8>)> = vec![
+            ("semicolon", "copy.csv", semi.clone()),
+            ("tab", "copy.csv", tab.clone()),
+            ("sep=; line", "copy.csv", [&b"sep=;\n"[..], &semi].concat()),
+            ("semicolon CRLF", "copy.csv", crlf(&semi)),
+            (
+                "UTF-16LE tab CRLF .txt",
+                "copy.txt",
+                utf16(&crlf(&tab), true),
+            ),
+            ("UTF-16BE semicolon", "copy.csv", utf16(&semi, false)),
+        ];
+        for (what, name, contents) in copies {
+            let copy = write(dir.path(), name, contents);
             let (o, got) = detect(&copy, &dir.path().join("copy_out.csv"));
-            assert_ok(&o, &format!("{} {d:?} copy", p.display()));
+            assert_ok(&o, &format!("{} {what} copy", p.display()));
             assert!(
                 got == want,
-                "{} {d:?}: detect output differs from the original's",
+                "{} {what}: detect output differs from the original's",
                 p.display()
             );
         }

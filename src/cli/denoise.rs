@@ -35,5 +35,5 @@ pub(crate) fn cmd_denoise(a: DenoiseArgs) -> Result<()> {
     }
     let out = footplant::output::positions_csv(&take, &bytes, &per_frame)
         .map_err(|e| e.in_file(&a.take))?;
-    footplant::output::write_atomic(&a.output, out.as_bytes())
+    footplant::output::write_atomic(&a.output, &footplant::output::encoded_like(&take, &out))
 }

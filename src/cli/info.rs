@@ -113,9 +113,26 @@ pub(crate) fn info_text(v: &serde_json::Value) -> String {
     let mut s = String::new();
     use std::fmt::Write;
     let _ = writeln!(s, "{}", g("/path").as_str().unwrap_or("<take>"));
+    // The text dialect where it is not plain comma-separated UTF-8, so a user sees how the file was read.
+    let meta = |k: &str| g(&format!("/metadata/{k}"));
+    let mut dialect = String::new();
+    if let Some(d) = meta("csv_delimiter").as_str() {
+        let d = if d == "\t" {
+            "tab".to_string()
+        } else {
+            format!("'{d}'")
+        };
+        let _ = write!(dialect, "; {d} separated");
+    }
+    if meta("csv_decimal").as_str() == Some(",") {
+        dialect.push_str(", decimal comma");
+    }
+    if let Some(e) = meta("text_encoding").as_str() {
+        let _ = write!(dialect, "; {e}");
+    }
     let _ = writeln!(
         s,
-        "  layout     {} ({} skeleton)",
+        "  layout     {} ({} skeleton{dialect})",
         g("/format").as_str().unwrap_or(""),
         g("/skeleton").as_str().unwrap_or("")
     );

@@ -95,7 +95,7 @@ pub(crate) fn cmd_lock(a: LockArgs) -> Result<()> {
         .map_err(|e| e.in_file(&a.take))?;
     let out = footplant::output::positions_csv(&take, &bytes, &res.positions)
         .map_err(|e| e.in_file(&a.take))?;
-    footplant::output::write_atomic(&a.output, out.as_bytes())?;
+    footplant::output::write_atomic(&a.output, &footplant::output::encoded_like(&take, &out))?;
     if let Some(rp) = &a.report {
         let v = serde_json::json!({
             "take": a.take.display().to_string(),

@@ -217,10 +217,48 @@ pub fn parse_cell_in(s: &str, delimiter: u8) -> Option<f64> {
     t.parse::<f64>().ok()
 }
 
-/// The field delimiter of a CSV take, sniffed from its header (the first line that is neither blank nor a `#`
-/// comment): the most frequent of `,`, `;` and tab outside quotes, a comma on a tie or when there is none.
-/// Spreadsheets in locales with a decimal comma export `;`-separated files, and many loggers write tabs; the
-/// header is the one line every take has and that holds no numbers, so its separators are unambiguous.
+pub use super::fastnum::record_line;
+
+/// The delimiters a CSV take may use.
+const DELIMITERS: [u8; 3] = [b',', b';', b'\t'];
+
+/// The delimiter an Excel `sep=` line names (`sep=;`, any case, the delimiter right after `=`, trailing spaces
+/// allowed), or `None` when `line` is not one. Excel reads that first line as the file's delimiter instead of
+/// the locale's, and exporters that target Excel write it; it is not a header.
+fn sep_line(line: &[u8]) -> Option<u8> {
+    let line = line.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(line);
+    let end = line.len()
+        - line
+            .iter()
+            .rev()
+            .take_while(|b| matches!(b, b' ' | b'\r'))
+            .count();
+    let line = &line[..end];
+    (line.len() == 5 && line[..4].eq_ignore_ascii_case(b"sep=")).then(|| line[4])
+}
+
+/// Whether `rec`, a file's first record read with `delimiter`, is an Excel `sep=` line: `Ok(true)` to skip it,
+/// an error naming `line` when it names a delimiter footplant does not read.
+pub fn skip_sep_record(rec: &::csv::ByteRecord, delimiter: u8, line: usize) -> Result<bool> {
+    let joined = rec.iter().collect::<Vec<_>>().join(&delimiter);
+    match sep_line(&joined) {
+        None => Ok(false),
+        Some(d) if d == delimiter => Ok(true),
+        Some(d) => Err(Error::format(
+            Location::line(line),
+            format!(
+                "the 'sep=' line names '{}' as the delimiter; footplant reads files separated by ',', ';' or tabs",
+                (d as char).escape_default()
+            ),
+        )),
+    }
+}
+
+/// The field delimiter of a CSV take: the one an Excel `sep=` first line names, else sniffed from the header
+/// (the first line that is neither blank nor a `#` comment): the most frequent of `,`, `;` and tab outside
+/// quotes, a comma on a tie or when there is none. Spreadsheets in locales with a decimal comma export
+/// `;`-separated files, and many loggers write tabs; the header is the one line every take has and that holds no
+/// numbers, so its separators are unambiguous.
 pub fn sniff_delimiter(bytes: &[u8]) -> u8 {
     let mut rest = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
     let line = loop {
@@ -235,6 +273,9 @@ pub fn sniff_delimiter(bytes: &[u8]) -> u8 {
         }
         rest = &rest[end + 1..];
     };
+    if let Some(d) = sep_line(line).filter(|d| DELIMITERS.contains(d)) {
+        return d;
+    }
     let (mut counts, mut quoted) = ([0usize; 3], false);
     for &c in line {
         match c {
@@ -251,7 +292,29 @@ pub fn sniff_delimiter(bytes: &[u8]) -> u8 {
     if counts[best] == 0 {
         return b',';
     }
-    [b',', b';', b'\t'][best]
+    DELIMITERS[best]
+}
+
+/// Whether the bytes hold a table whose header names joint columns (a CSV take, whatever its extension).
+pub fn has_header_of_joints(bytes: &[u8]) -> bool {
+    let delimiter = sniff_delimiter(bytes);
+    let mut rdr = reader_builder(delimiter).from_reader(bytes);
+    let mut rec = ::csv::ByteRecord::new();
+    let mut first = true;
+    while let Ok(true) = rdr.read_byte_record(&mut rec) {
+        if rec.iter().all(|f| f.iter().all(u8::is_ascii_whitespace)) {
+            continue;
+        }
+        if std::mem::take(&mut first) && skip_sep_record(&rec, delimiter, 0).unwrap_or(true) {
+            continue;
+        }
+        let header: Vec<String> = rec
+            .iter()
+            .map(|f| String::from_utf8_lossy(f).into_owned())
+            .collect();
+        return layout(&header).is_ok_and(|(lay, _)| !lay.joint_names.is_empty());
+    }
+    false
 }
 
 /// The csv crate's reader configured as every CSV reader here uses it, for a file separated by `delimiter`.
@@ -265,7 +328,7 @@ pub fn reader_builder(delimiter: u8) -> ::csv::ReaderBuilder {
 }
 
 fn syntax_error(e: ::csv::Error) -> Error {
-    let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
+    let line = e.position().map_or(0, |p| p.line() as usize);
     Error::format(
         Location {
             line: (line > 0).then_some(line),
@@ -277,12 +340,16 @@ fn syntax_error(e: ::csv::Error) -> Error {
 
 /// Split CSV bytes into records with their 1-based line numbers; blank lines and `#` comments are skipped.
 pub fn records(bytes: &[u8]) -> Result<Vec<(usize, Vec<String>)>> {
-    let mut rdr = reader_builder(sniff_delimiter(bytes)).from_reader(bytes);
+    let delimiter = sniff_delimiter(bytes);
+    let mut rdr = reader_builder(delimiter).from_reader(bytes);
     let mut out = Vec::new();
     for rec in rdr.byte_records() {
         let rec = rec.map_err(syntax_error)?;
-        let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+        let line = fastnum::record_line(bytes, rec.position());
         if rec.iter().all(|f| f.iter().all(u8::is_ascii_whitespace)) {
+            continue;
+        }
+        if out.is_empty() && skip_sep_record(&rec, delimiter, line)? {
             continue;
         }
         let fields = rec
@@ -574,11 +641,15 @@ fn parse_rows(bytes: &[u8], fast: bool) -> Result<RawTake> {
             )
         })
     };
-    // Header: the first non-blank record.
+    // Header: the first non-blank record after an Excel `sep=` line.
     let mut header_rec = None;
+    let mut first = true;
     while rdr.read_byte_record(&mut rec).map_err(syntax)? {
         if !blank(&rec) {
-            let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+            let line = fastnum::record_line(bytes, rec.position());
+            if std::mem::take(&mut first) && skip_sep_record(&rec, delimiter, line)? {
+                continue;
+            }
             header_rec = Some((
                 line,
                 rec.iter()
@@ -702,7 +773,7 @@ fn parse_rows(bytes: &[u8], fast: bool) -> Result<RawTake> {
             if !rdr.read_byte_record(&mut rec).map_err(syntax)? {
                 break;
             }
-            let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+            let line = fastnum::record_line(bytes, rec.position());
             push_row(&cols, rec.len(), |c| rec.get(c), line, &mut out)?;
         }
     }
@@ -730,8 +801,13 @@ fn parse_rows(bytes: &[u8], fast: bool) -> Result<RawTake> {
     if delimiter != b',' {
         raw.metadata
             .insert("csv_delimiter".into(), (delimiter as char).to_string());
-        let data = &bytes[rest_at..];
-        let first = memchr::memchr(b'\n', data).map_or(data, |k| &data[..k]);
+        // The first data row: the reader stops after the header's `\r` in a CRLF file (Windows spreadsheets
+        // write CRLF), so blank and comment lines are skipped, not only the rest of the header's line.
+        let first = bytes[rest_at..]
+            .split(|b| *b == b'\n')
+            .map(<[u8]>::trim_ascii)
+            .find(|l| !l.is_empty() && !l.starts_with(b"#"))
+            .unwrap_or_default();
         if memchr::memchr(b',', first).is_some() {
             raw.metadata.insert("csv_decimal".into(), ",".into());
         }

@@ -31,15 +31,45 @@ pub fn parse_f64_in<const D: u8>(cell: &[u8]) -> Option<f64> {
 }
 
 /// The unquoted records of `bytes` (no `"` anywhere), from `pos` on, as the `csv` crate configured like
-/// `csv::parse` (flexible, `#` comments, CR / LF / CRLF terminators) yields them, with the line number the
-/// crate reports for each: the line count (`\n` bytes read, plus one) at the end of the previous record. A
-/// record ends at its first `\r` or `\n`; a `\n` after a `\r` is read with the next record. Blank lines and
-/// `#` lines at the start of a record are skipped (a comment runs to the next `\n`). The caller checks first
+/// `csv::parse` (flexible, `#` comments, CR / LF / CRLF terminators) yields them, each with the line it starts
+/// on. A record ends at its first `\r` or `\n`; a `\n` after a `\r` is read with the next record. Blank lines
+/// and `#` lines at the start of a record are skipped (a comment runs to the next `\n`). The caller checks first
 /// that the bytes hold no quote.
 pub struct Records<'a> {
     bytes: &'a [u8],
     pos: usize,
     line: usize,
+}
+
+/// From `pos` on line `line`, past the line ends, blank lines and `#` comments before a record: where the
+/// record starts and its line (`None` at the end of the bytes).
+fn skip_to_record(b: &[u8], mut pos: usize, mut line: usize) -> Option<(usize, usize)> {
+    loop {
+        match b.get(pos) {
+            None => return None,
+            Some(b'\n') => {
+                line += 1;
+                pos += 1;
+            }
+            Some(b'\r') => pos += 1,
+            Some(b'#') => {
+                pos += memchr::memchr(b'\n', &b[pos..])? + 1;
+                line += 1;
+            }
+            Some(_) => return Some((pos, line)),
+        }
+    }
+}
+
+/// The line a record read by the `csv` crate starts on. The crate reports the record's position as where it
+/// began reading: the end of the previous record, so a CRLF file's `\n` and any blank or `#` lines before the
+/// record lie between, and on a CRLF file (every Windows spreadsheet's) each row's line would be one low.
+/// `pos` is that position (`None`: 0).
+pub fn record_line(bytes: &[u8], pos: Option<&::csv::Position>) -> usize {
+    pos.map_or(0, |p| {
+        let (at, line) = (p.byte() as usize, p.line() as usize);
+        skip_to_record(bytes, at.min(bytes.len()), line).map_or(line, |(_, l)| l)
+    })
 }
 
 impl<'a> Records<'a> {
@@ -58,28 +88,11 @@ impl<'a> Records<'a> {
     /// (or the length).
     pub fn next_range(&mut self) -> Option<(usize, usize, usize)> {
         let b = self.bytes;
-        let line = self.line;
-        loop {
-            match b.get(self.pos) {
-                None => return None,
-                Some(b'\n') => {
-                    self.line += 1;
-                    self.pos += 1;
-                }
-                Some(b'\r') => self.pos += 1,
-                Some(b'#') => match memchr::memchr(b'\n', &b[self.pos..]) {
-                    Some(k) => {
-                        self.pos += k + 1;
-                        self.line += 1;
-                    }
-                    None => {
-                        self.pos = b.len();
-                        return None;
-                    }
-                },
-                Some(_) => break,
-            }
-        }
+        let Some((pos, line)) = skip_to_record(b, self.pos, self.line) else {
+            self.pos = b.len();
+            return None;
+        };
+        (self.pos, self.line) = (pos, line);
         let start = self.pos;
         match memchr::memchr2(b'\n', b'\r', &b[start..]) {
             Some(k) => {
@@ -449,7 +462,7 @@ mod tests {
         let mut rec = ::csv::ByteRecord::new();
         let mut out = Vec::new();
         while rdr.read_byte_record(&mut rec).unwrap() {
-            let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+            let line = record_line(data, rec.position());
             out.push((line, rec.iter().collect::<Vec<_>>().join(&b","[..])));
         }
         out
@@ -502,6 +515,11 @@ mod tests {
                 "{:?}",
                 String::from_utf8_lossy(&data)
             );
+            // Each record's line is the one its first byte is on.
+            let mut r = Records::new(&data, 0, 1);
+            while let Some((line, a, _)) = r.next_range() {
+                assert_eq!(line, 1 + memchr::memchr_iter(b'\n', &data[..a]).count());
+            }
         }
     }
 }

@@ -13,6 +13,7 @@ pub mod bodies;
 pub mod bvh;
 pub mod c3d;
 pub mod csv;
+pub mod encoding;
 mod fastnum;
 mod finish;
 pub mod joints;
@@ -462,7 +463,9 @@ pub fn sniff_format(path: &Path, bytes: &[u8]) -> Result<Format> {
         "txt" if path.to_string_lossy().to_ascii_lowercase().ends_with("_skeleton3d.txt") => {
             return Ok(Format::MsrAction3d)
         }
-        "txt" | "dat" | "skel" => return text::sniff(bytes).or_else(|| msr_action3d::sniff(bytes).then_some(Format::MsrAction3d)).ok_or_else(|| Error::UnknownFormat {
+        // A table with a header of joint columns is read as a CSV whatever its extension: Excel saves its
+        // tab-separated "Unicode Text" export as .txt.
+        "txt" | "dat" | "skel" => return text::sniff(bytes).or_else(|| msr_action3d::sniff(bytes).then_some(Format::MsrAction3d)).or_else(|| csv::has_header_of_joints(bytes).then_some(Format::Csv)).ok_or_else(|| Error::UnknownFormat {
             path: path.to_path_buf(),
             hint: "a .txt take must be UTKinect (frame id + 20 x 3 numbers), the Kinect v2 body stream (frame, time, 25 x 8 numbers) or MSR Action3D (20 lines of x y z confidence a frame)".into(),
         }),
@@ -582,14 +585,22 @@ pub fn from_positions(
     raw.finish(None, opts)
 }
 
-/// Read a take from bytes (the file name is only used for messages and format sniffing).
+/// Read a take from bytes (the file name is only used for messages and format sniffing). UTF-16 text is decoded
+/// first ([`encoding`]); its encoding is the take's `text_encoding` metadata, so writers can give it back so.
 pub fn read_bytes(bytes: &[u8], path: &Path, opts: &ReadOptions) -> Result<Take> {
+    let (bytes, enc) = encoding::to_utf8(bytes).map_err(|e| e.in_file(path))?;
+    let bytes = &*bytes;
     let format = match opts.format {
         Some(f) => f,
         None => sniff_format(path, bytes)?,
     };
     let raw = parse_body(bytes, format, opts.body).map_err(|e| e.in_file(path))?;
-    raw.finish(Some(path), opts).map_err(|e| e.in_file(path))
+    let mut take = raw.finish(Some(path), opts).map_err(|e| e.in_file(path))?;
+    if enc != encoding::Encoding::Utf8 {
+        take.metadata
+            .insert("text_encoding".into(), enc.name().into());
+    }
+    Ok(take)
 }
 
 /// Read a take from a file.

@@ -153,6 +153,7 @@ pub fn read_labels(path: &Path, n_frames: usize) -> Result<[Vec<bool>; 2]> {
 
 fn read_labels_with(path: &Path, n_frames: usize, allow_unknown: bool) -> Result<Truth> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let (bytes, _) = crate::take::encoding::to_utf8(&bytes).map_err(|e| e.in_file(path))?;
     let recs = crate::take::csv::records(&bytes).map_err(|e| e.in_file(path))?;
     let at = |line: usize| Location {
         path: Some(path.into()),

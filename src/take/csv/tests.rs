@@ -299,3 +299,57 @@ fn floor_clip_plane_columns() {
     assert!((f.d - 0.8).abs() < 1e-12);
     assert_eq!(raw.joint_names, vec!["A"]);
 }
+
+#[test]
+fn excel_sep_lines_name_the_delimiter_and_are_not_the_header() {
+    let plain = parse(b"time;AX;AY;AZ\n0;1,5;2;3\n1;1;2;3\n").unwrap();
+    for c in [
+        &b"sep=;\ntime;AX;AY;AZ\n0;1,5;2;3\n1;1;2;3\n"[..],
+        b"\xEF\xBB\xBFSEP=; \r\ntime;AX;AY;AZ\r\n0;1,5;2;3\r\n1;1;2;3\r\n",
+        // The hint wins over the header's counts (one `;` against three commas in the names).
+        b"sep=;\ntime;A,X;A,Y;A,Z\n0;1,5;2;3\n1;1;2;3\n",
+    ] {
+        assert_eq!(sniff_delimiter(c), b';', "{}", String::from_utf8_lossy(c));
+        let raw = parse(c).unwrap();
+        assert_eq!(raw.positions, plain.positions);
+        assert_eq!(raw.times, plain.times);
+        // Rows keep the file's own line numbers, one on from the hint.
+        assert_eq!(raw.lines, vec![3, 4], "{}", String::from_utf8_lossy(c));
+        assert_eq!(
+            raw.metadata.get("csv_decimal").map(String::as_str),
+            Some(",")
+        );
+        check_same(c);
+        let recs = records(c).unwrap();
+        assert_eq!((recs[0].0, recs[0].1[0].as_str()), (2, "time"));
+    }
+    assert_eq!(sniff_delimiter(b"sep=\t\ntime\tAX\tAY\tAZ\n"), b'\t');
+    assert_eq!(sniff_delimiter(b"sep=,\ntime;AX;AY;AZ\n"), b',');
+    // A delimiter the readers do not split on is named, not taken for a header.
+    let e = parse(b"sep=|\ntime|AX|AY|AZ\n0|1|2|3\n")
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        e,
+        "line 1: the 'sep=' line names '|' as the delimiter; footplant reads files separated by ',', ';' or tabs"
+    );
+    // Only a first line is a hint: a later one is a row like any other.
+    let e = parse(b"time;AX;AY;AZ\nsep=;\n").unwrap_err().to_string();
+    assert!(e.contains("line 2"), "{e}");
+    assert!(has_header_of_joints(
+        b"sep=\t\ntime\tFootLeftX\tFootLeftY\tFootLeftZ\n"
+    ));
+    assert!(!has_header_of_joints(b"1 0.5 0.5 0.5\n2 0.5 0.5 0.5\n"));
+}
+
+#[test]
+fn a_crlf_file_notes_its_decimal_comma() {
+    // The reader stops after the header's `\r`; the dialect is read from the first data row all the same.
+    let raw = parse(b"time;AX;AY;AZ\r\n\r\n# a note\r\n0;1,5;2;3\r\n1;1;2;3\r\n").unwrap();
+    assert_eq!(
+        raw.metadata.get("csv_decimal").map(String::as_str),
+        Some(",")
+    );
+    let raw = parse(b"time;AX;AY;AZ\r\n0;1.5;2;3\r\n1;1;2;3\r\n").unwrap();
+    assert_eq!(raw.metadata.get("csv_decimal"), None);
+}
