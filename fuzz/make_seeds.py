@@ -183,6 +183,19 @@ def csv_seeds():
                 q[0] = -6.0 - q[0]
     rows5 = [",".join(f"{v:.3f}" for _n, j in legs for v in p[j]) + ",0.2" for p in short]
     write("take_csv", "short_stretch.csv", head3 + "\n" + "\n".join(rows5) + "\n")
+    # As Windows tools write a take: Excel's `sep=;` first line, `;` with decimal commas and CRLF; Excel's
+    # "Unicode Text" export (UTF-16LE with a byte-order mark, tabs, CRLF); big-endian UTF-16 without a mark.
+    semi = [r.replace(",", ";").replace(".", ",") for r in rows[:12]]
+    write(
+        "take_csv",
+        "excel_sep_semicolon_crlf.csv",
+        "sep=;\r\n" + head.replace(",", ";") + "\r\n" + "\r\n".join(semi) + "\r\n",
+    )
+    tabbed = [head3.replace(",", "\t")] + [r.replace(",", "\t") for r in rows3]
+    write(
+        "take_csv", "unicode_text_utf16le.csv", ("\ufeff" + "\r\n".join(tabbed) + "\r\n").encode("utf-16-le")
+    )
+    write("take_csv", "utf16be_without_mark.csv", ("\n".join([head3] + rows3[:6]) + "\n").encode("utf-16-be"))
 
 
 def text_seeds():
@@ -201,6 +214,14 @@ def text_seeds():
             cells += [str(st)] + [f"{v:.5f}" for v in q] + ["0", "0", "0", "1"]
         lines.append(" ".join(cells))
     write("take_text", "kinect_v2_stream.txt", "\n".join(lines) + "\n")
+    # Excel's "Unicode Text" export saved as .txt: UTF-16LE, tabs, a header of joint columns (read as a CSV).
+    head = "\t".join(f"{j}X\t{j}Y\t{j}Z" for j in V1)
+    rows = ["\t".join(f"{v:.4f}" for q in p for v in q) for p in fr[:10]]
+    write(
+        "take_text",
+        "unicode_text_utf16le.txt",
+        ("\ufeff" + "\r\n".join([head] + rows) + "\r\n").encode("utf-16-le"),
+    )
 
 
 def azure_seeds():
