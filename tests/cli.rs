@@ -614,6 +614,7 @@ fn malformed_cases() -> Vec<Case> {
         case("ragged.csv", walk.clone() + "5700.0,0.1,0.2,2.5\n", "{take}, line 22: ragged row: 4 fields where the header has 61"),
         case("text_in_number.csv", v1_csv_with(20, 22, &[(3, 47, "left-foot")]), "{take}, line 5, column FootLeftY: not a number: 'left-foot'"),
         case("nan_everywhere.csv", v1_csv_filled(20, "NaN"), "{take}: no frame has a tracked foot or ankle joint (all missing, zero or NaN)"),
+        case("quoted_decimal_comma.csv", v1_csv_with(20, 22, &[(3, 47, "\"0,25\"")]), "{take}, line 5, column FootLeftY: not a number: '0,25' (a comma inside a number in a comma-separated file: save it with ';' or tabs between the fields if the comma is a decimal comma, or without thousands separators)"),
         case("inf.csv", v1_csv_with(20, 23, &[(4, 46, "inf")]), "{take}, line 6, frame 4, column FootLeft: infinite coordinate"),
         case("neg_infinity.csv", v1_csv_with(20, 23, &[(7, 2, "-Infinity")]), "{take}, line 9, frame 7, column HipCenter: infinite coordinate"),
         case("zeros.csv", v1_csv_filled(20, "0"), "{take}: no frame has a tracked foot or ankle joint (all missing, zero or NaN)"),

@@ -467,9 +467,18 @@ fn push_row<'r>(
         }
         let t = cell(c)?;
         parse_cell_in(t, cols.delimiter).ok_or_else(|| {
+            // A quoted `"0,25"` in a comma-separated file (pandas' `to_csv(decimal=",")`, spreadsheets in a
+            // decimal-comma locale told to separate by commas): the comma is a decimal comma or a thousands
+            // separator (`"1,234"` mm), and the file does not say which, so it is not guessed.
+            let hint = if cols.delimiter == b',' && parse_cell_in(t, b';').is_some() {
+                " (a comma inside a number in a comma-separated file: save it with ';' or tabs between the \
+                 fields if the comma is a decimal comma, or without thousands separators)"
+            } else {
+                ""
+            };
             Error::format(
                 Location::line(line).with_column(header[c].trim().to_string()),
-                format!("not a number: '{}'", crate::error::shown(t.trim())),
+                format!("not a number: '{}'{hint}", crate::error::shown(t.trim())),
             )
         })
     };
