@@ -67,6 +67,34 @@ def test_detect_matches_cli_csv(tmp_path):
     assert np.array_equal(left, d.left)
 
 
+def test_a_take_as_windows_tools_write_it_reads_like_the_original(tmp_path):
+    # Excel's "Unicode Text" (UTF-16LE, tabs, CRLF, .txt) and a `sep=;` file with decimal commas: the same
+    # arrays and the same detection as the comma file, and the take says how it was read.
+    take = kinect_take()
+    text = take.read_text()
+    lines = text.splitlines()
+    semi = "\n".join(
+        [lines[0].replace(",", ";")] + [r.replace(",", ";").replace(".", ",") for r in lines[1:]]
+    )
+    copies = {
+        "unicode.txt": ("\r\n".join(lines).replace(",", "\t") + "\r\n").encode("utf-16"),
+        "sep.csv": ("sep=;\n" + semi + "\n").encode(),
+    }
+    want = fp.read_take(take)
+    for name, data in copies.items():
+        p = tmp_path / name
+        p.write_bytes(data)
+        got = fp.read_take(p)
+        assert np.array_equal(got.positions, want.positions, equal_nan=True), name
+        assert np.array_equal(got.times, want.times), name
+        assert fp.detect(got).to_csv() == fp.detect(want).to_csv(), name
+    assert fp.read_take(tmp_path / "unicode.txt").metadata == {
+        "csv_delimiter": "\t",
+        "text_encoding": "UTF-16LE",
+    }
+    assert fp.read_take(tmp_path / "sep.csv").metadata == {"csv_delimiter": ";", "csv_decimal": ","}
+
+
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])
 @pytest.mark.parametrize("order", ["C", "F", "strided"])
 def test_arrays_any_dtype_and_memory_order(dtype, order):
