@@ -467,7 +467,7 @@ pub fn sniff_format(path: &Path, bytes: &[u8]) -> Result<Format> {
         // tab-separated "Unicode Text" export as .txt.
         "txt" | "dat" | "skel" => return text::sniff(bytes).or_else(|| msr_action3d::sniff(bytes).then_some(Format::MsrAction3d)).or_else(|| csv::has_header_of_joints(bytes).then_some(Format::Csv)).ok_or_else(|| Error::UnknownFormat {
             path: path.to_path_buf(),
-            hint: "a .txt take must be UTKinect (frame id + 20 x 3 numbers), the Kinect v2 body stream (frame, time, 25 x 8 numbers) or MSR Action3D (20 lines of x y z confidence a frame)".into(),
+            hint: "a .txt take must be UTKinect (frame id + 20 x 3 numbers), the Kinect v2 body stream (frame, time, 25 x 8 numbers), MSR Action3D (20 lines of x y z confidence a frame) or a table whose header names joint columns".into(),
         }),
         _ => {}
     }
