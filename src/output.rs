@@ -204,27 +204,19 @@ pub fn positions_csv(take: &Take, original: &[u8], positions: &[Vec3]) -> Result
         };
         let blank = |r: &::csv::ByteRecord| r.iter().all(|f| f.iter().all(u8::is_ascii_whitespace));
         let mut rec = ::csv::ByteRecord::new();
-        let mut header: Option<Vec<String>> = None;
         // An Excel `sep=` line is given back as it was, before the header.
-        let mut sep: Option<::csv::ByteRecord> = None;
-        while rdr.read_byte_record(&mut rec).map_err(syntax)? {
-            if !blank(&rec) {
-                let line = crate::take::csv::record_line(original, rec.position());
-                if sep.is_none() && crate::take::csv::skip_sep_record(&rec, delimiter, line)? {
-                    sep = Some(rec.clone());
-                    continue;
-                }
-                header = Some(
-                    rec.iter()
-                        .map(|f| String::from_utf8_lossy(f).into_owned())
-                        .collect(),
-                );
-                break;
-            }
-        }
-        let header = header.ok_or_else(|| {
-            Error::content(Default::default(), "empty file: no header and no frames")
-        })?;
+        let Some((_, sep)) =
+            crate::take::csv::read_header(&mut rdr, original, delimiter, &mut rec)?
+        else {
+            return Err(Error::content(
+                Default::default(),
+                "empty file: no header and no frames",
+            ));
+        };
+        let header: Vec<String> = rec
+            .iter()
+            .map(|f| String::from_utf8_lossy(f).into_owned())
+            .collect();
         let (lay, ..) = crate::take::csv::layout(&header)?;
         // Line ends as the file's own (Windows spreadsheets write CRLF), so rows left alone stay byte-identical.
         let crlf =

@@ -295,26 +295,48 @@ pub fn sniff_delimiter(bytes: &[u8]) -> u8 {
     DELIMITERS[best]
 }
 
-/// Whether the bytes hold a table whose header names joint columns (a CSV take, whatever its extension).
+/// Reads the header of a CSV take into `rec`: the first record that is not blank, after an Excel `sep=` line.
+/// Returns the header's line and the `sep=` record (for writers that give the file back), or `None` when the
+/// file holds no record. `rdr` reads `bytes` with `delimiter`. Every reader of a take's header finds it here
+/// ([`parse`], [`has_header_of_joints`], `output::positions_csv`).
+pub fn read_header(
+    rdr: &mut ::csv::Reader<&[u8]>,
+    bytes: &[u8],
+    delimiter: u8,
+    rec: &mut ::csv::ByteRecord,
+) -> Result<Option<(usize, Option<::csv::ByteRecord>)>> {
+    let mut sep = None;
+    while rdr.read_byte_record(rec).map_err(syntax_error)? {
+        if rec.iter().all(|f| f.iter().all(u8::is_ascii_whitespace)) {
+            continue;
+        }
+        let line = fastnum::record_line(bytes, rec.position());
+        if sep.is_none() && skip_sep_record(rec, delimiter, line)? {
+            sep = Some(rec.clone());
+            continue;
+        }
+        return Ok(Some((line, sep)));
+    }
+    Ok(None)
+}
+
+/// Whether the bytes hold a table whose header names joint columns (a CSV take, whatever its extension). A file
+/// whose `sep=` line names a delimiter the reader does not split on counts as one, so the reader names the line.
 pub fn has_header_of_joints(bytes: &[u8]) -> bool {
     let delimiter = sniff_delimiter(bytes);
     let mut rdr = reader_builder(delimiter).from_reader(bytes);
     let mut rec = ::csv::ByteRecord::new();
-    let mut first = true;
-    while let Ok(true) = rdr.read_byte_record(&mut rec) {
-        if rec.iter().all(|f| f.iter().all(u8::is_ascii_whitespace)) {
-            continue;
+    match read_header(&mut rdr, bytes, delimiter, &mut rec) {
+        Ok(Some(_)) => {
+            let header: Vec<String> = rec
+                .iter()
+                .map(|f| String::from_utf8_lossy(f).into_owned())
+                .collect();
+            layout(&header).is_ok_and(|(lay, _)| !lay.joint_names.is_empty())
         }
-        if std::mem::take(&mut first) && skip_sep_record(&rec, delimiter, 0).unwrap_or(true) {
-            continue;
-        }
-        let header: Vec<String> = rec
-            .iter()
-            .map(|f| String::from_utf8_lossy(f).into_owned())
-            .collect();
-        return layout(&header).is_ok_and(|(lay, _)| !lay.joint_names.is_empty());
+        Ok(None) => false,
+        Err(_) => true,
     }
-    false
 }
 
 /// The csv crate's reader configured as every CSV reader here uses it, for a file separated by `delimiter`.
@@ -631,17 +653,7 @@ fn parse_rows(bytes: &[u8], fast: bool) -> Result<RawTake> {
     let delimiter = sniff_delimiter(bytes);
     let mut rdr = reader_builder(delimiter).from_reader(bytes);
     let mut rec = ::csv::ByteRecord::new();
-    let syntax = |e: ::csv::Error| {
-        let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
-        Error::format(
-            Location {
-                line: (line > 0).then_some(line),
-                ..Default::default()
-            },
-            format!("CSV syntax: {e}"),
-        )
-    };
-    let blank = |r: &::csv::ByteRecord| r.iter().all(|f| f.iter().all(u8::is_ascii_whitespace));
+    let syntax = syntax_error;
     let utf8 = |f: &[u8], line: usize| -> Result<String> {
         std::str::from_utf8(f).map(str::to_string).map_err(|_| {
             Error::format(
@@ -650,30 +662,16 @@ fn parse_rows(bytes: &[u8], fast: bool) -> Result<RawTake> {
             )
         })
     };
-    // Header: the first non-blank record after an Excel `sep=` line.
-    let mut header_rec = None;
-    let mut first = true;
-    while rdr.read_byte_record(&mut rec).map_err(syntax)? {
-        if !blank(&rec) {
-            let line = fastnum::record_line(bytes, rec.position());
-            if std::mem::take(&mut first) && skip_sep_record(&rec, delimiter, line)? {
-                continue;
-            }
-            header_rec = Some((
-                line,
-                rec.iter()
-                    .map(|f| utf8(f, line))
-                    .collect::<Result<Vec<String>>>()?,
-            ));
-            break;
-        }
-    }
-    let Some((hline, header)) = header_rec else {
+    let Some((hline, _)) = read_header(&mut rdr, bytes, delimiter, &mut rec)? else {
         return Err(Error::content(
             Location::default(),
             "empty file: no header and no frames",
         ));
     };
+    let header = rec
+        .iter()
+        .map(|f| utf8(f, hline))
+        .collect::<Result<Vec<String>>>()?;
     let hline = &hline;
     let header = &header;
     if header
